@@ -88,7 +88,8 @@ def test_rows_come_back_exactly_and_the_report_draws_them(tmp_path):
     assert list(log.extra) == EXTRAS and log.extra["mode"].dtype == np.int32
     assert (log.law, log.scenario, log.completed, log.failure) == (LAW, SCENARIO, True, None)
     assert log.meta["T_max"] == T_MAX and log.meta["config"] == "test.toml" and log.meta["source"] == "flight"
-    assert metrics == json.loads(json.dumps(M.metrics(log, T_MAX)))
+    rows = F.metric_rows(log.columns, log.extra)[0]          # the flying phase (docs/flying.md)
+    assert metrics == json.loads(json.dumps(M.metrics(log, T_MAX, rows=rows)))
     run = json.loads((d / "run.json").read_text())
     assert run["summary"] == summary and summary["pilot"] == "test" and summary["events"] == {"mode": 1}
     assert summary["loop"]["cycles"] == 400 and run["stream"] == {"file": "flight.arrows", "ended": "eos", "rows": 400}
@@ -146,6 +147,8 @@ def test_summary_may_not_hide_the_computed_keys(tmp_path):
     rec = recorder(tmp_path)
     with pytest.raises(ValueError, match="loop"):
         rec.close(True, None, {"loop": 1})
+    with pytest.raises(ValueError, match="metric_rows"):
+        rec.close(True, None, {"metric_rows": 1})
     rec.close(True)
 
 

@@ -48,7 +48,7 @@ import numpy as np
 from ..sim import logio
 
 __all__ = ["FLIGHT_COLUMNS", "MODES", "STREAM", "EVENTS", "FlightRecorder", "recover", "read_stream",
-           "read_events", "loop_stats", "format_loop_stats"]
+           "read_events", "loop_stats", "format_loop_stats", "metric_rows"]
 
 #: The flight's columns after the simulator's: (name, dtype). mode: MODES code;
 #: failsafe: cause bits; loop_period_s: s since the previous cycle started;
@@ -196,8 +196,8 @@ class FlightRecorder:
 
         completed: the flight ended as planned; failure: None or why not. summary:
         JSON-safe facts for run.json's "summary", beside the computed "loop"
-        (loop_stats of the logged loop_period_s and compute_s) and "events" (count
-        per kind); it may not use those two keys.
+        (loop_stats of the logged loop_period_s and compute_s), "events" (count
+        per kind) and "metric_rows" (``metric_rows``'s counts); it may not use those keys.
         """
         _check_summary(summary)
         self._stop.set()
@@ -300,19 +300,44 @@ def _finish(d, completed, failure, summary, wall_s):
     counts = {}
     for e in read_events(d / EVENTS):
         counts[str(e.get("kind"))] = counts.get(str(e.get("kind")), 0) + 1
-    full = {"loop": loop, "events": counts, **(summary or {})}
+    rows, row_counts = metric_rows(std, extra)
+    full = {"loop": loop, "events": counts, "metric_rows": row_counts, **(summary or {})}
     meta = {**header["meta"], "T_max": header["T_max"], "source": "flight",
             **{k: header[k] for k in ("nominal_period_s", "flush_every_s", "fsync", "start_unix")}}
     log = logio.FlightLog(columns=std, law=header["law"], scenario=header["scenario"], completed=bool(completed),
                           failure=failure, wall_s=float(wall_s), meta=meta, extra=extra)
     record = {"source": "flight", "stream": {"file": STREAM, "ended": ended, "rows": log.steps},
               "summary": full}
-    logio.write_flight_run(d, log, T_max=header["T_max"], record=record)
+    logio.write_flight_run(d, log, T_max=header["T_max"], record=record, metric_rows=rows)
     return full
 
 
+#: The q columns: a row of the flying phase without a finite measurement does not count.
+_Q_COLUMNS = tuple(f"q_{a}" for a in ("x", "y", "z", "phi", "theta", "psi"))
+
+
+def metric_rows(columns, extra):
+    """The rows a flight's metrics count (docs/flying.md, "Metrics of a flight"): (mask, counts).
+
+    columns: the standard columns (name -> (N,)); extra: the flight's, with ``mode``.
+    The flying phase is the rows logged in mode "flying": from the mission clock's start
+    (t = 0, the cycle after the first command, sent in "armed") up to the cycle before the
+    landing or a failsafe begins. Idle, armed, landing, failsafe and done rows do not count;
+    nor does a flying row whose q is not finite (a link that had no sample), which is
+    counted. mask: bool (N,). counts: JSON-safe {"phase", "rows", "flying", "counted",
+    "excluded_nonfinite_q"}; a log without a mode column counts no row.
+    """
+    n = columns["t"].size
+    mode = extra.get("mode")
+    flying = np.zeros(n, bool) if mode is None else np.asarray(mode) == MODES["flying"]
+    finite_q = np.all([np.isfinite(columns[name]) for name in _Q_COLUMNS], axis=0) if n else np.zeros(0, bool)
+    rows = flying & finite_q
+    return rows, {"phase": "mode == flying, q finite", "rows": int(n), "flying": int(np.sum(flying)),
+                  "counted": int(np.sum(rows)), "excluded_nonfinite_q": int(np.sum(flying & ~finite_q))}
+
+
 def _check_summary(summary):
-    clash = sorted({"loop", "events"} & set(summary or {}))
+    clash = sorted({"loop", "events", "metric_rows"} & set(summary or {}))
     if clash:
         raise ValueError(f"summary keys {clash} are computed by the flight log")
 

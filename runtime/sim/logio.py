@@ -148,22 +148,24 @@ def write_run(out_dir, log: FlightLog, scenario) -> RunPaths:
     return _write_dir(out_dir, log, _run_record(log, flown), scenario.motors["T_max"])
 
 
-def write_flight_run(out_dir, log: FlightLog, *, T_max: float, record: dict | None = None) -> RunPaths:
+def write_flight_run(out_dir, log: FlightLog, *, T_max: float, record: dict | None = None,
+                     metric_rows=None) -> RunPaths:
     """Write a run directory without a Scenario (a real flight): the same three files.
 
     T_max: N, per-propeller thrust limit for the metrics (and the report's Fig. 8,
     through meta["T_max"], which should say the same). record: JSON-safe keys
     added to run.json beside scenario, law, steps, completed, failure, wall_s,
     columns, extra_columns, meta and tiltmrac_version (a clash raises ValueError).
+    metric_rows: the rows the metrics count (metrics.metrics ``rows``; None: all).
     """
     base = _base_record(log)
     clash = sorted(set(base) & set(record or {}))
     if clash:
         raise ValueError(f"write_flight_run: record keys {clash} are run.json's own")
-    return _write_dir(out_dir, log, {**base, **(record or {})}, T_max)
+    return _write_dir(out_dir, log, {**base, **(record or {})}, T_max, metric_rows)
 
 
-def _write_dir(out_dir, log, record, T_max):
+def _write_dir(out_dir, log, record, T_max, metric_rows=None):
     from .metrics import metrics           # metrics imports this module
 
     out = Path(out_dir)
@@ -171,7 +173,7 @@ def _write_dir(out_dir, log, record, T_max):
     paths = RunPaths(out / "log.parquet", out / "run.json", out / "metrics.json")
     _write_parquet(paths.log, log)
     _write_json(paths.run, record)
-    _write_json(paths.metrics, metrics(log, T_max=T_max))
+    _write_json(paths.metrics, metrics(log, T_max=T_max, rows=metric_rows))
     return paths
 
 

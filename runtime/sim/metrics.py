@@ -1,10 +1,12 @@
 """Metrics of one run (docs/simulation.md, "Metrics"; decision D-13 for the norms).
 
-Norms over the logged samples t_0 .. t_{N-1}:
-    L2(x)   = (integral of |x(t)|^2 dt)^(1/2), trapezoidal rule over the column t,
+Norms over the samples t_k that count (every logged row of a simulation; a flight's
+flying phase, ``rows`` below and docs/flying.md, "Metrics of a flight"):
+    L2(x)   = (integral of |x(t)|^2 dt)^(1/2), trapezoidal rule over the column t
+              of those samples (a gap left by an excluded row is one trapezoid),
     Linf(x) = max_k |x(t_k)|,
 with |.| the Euclidean norm of the sample (the absolute value of a scalar). A norm
-of a signal with a non-finite sample, or of an empty log, is None (null in JSON).
+of a signal with a non-finite sample, or of no samples, is None (null in JSON).
 """
 from __future__ import annotations
 
@@ -36,14 +38,24 @@ def linf_norm(magnitude):
     return float(np.max(magnitude))
 
 
-def metrics(log: FlightLog, T_max: float) -> dict:
+def metrics(log: FlightLog, T_max: float, rows=None) -> dict:
     """The metrics.json dict of a run: KEYS in order, plain floats, bools and None.
 
     log: the run. T_max: N, per-propeller thrust limit (the motors'), so that
     thrust_ratio = |T_cmd| / |T_max 1_4| (Fig. 8's share of the available thrust).
+    rows: None (every row counts: a simulation) or a bool array (log.steps,) of the
+    rows that count (a flight's phase, runtime/flight/flightlog.py ``metric_rows``);
+    every metric, h_min and the first times included, is over those rows only.
     """
+    c = log.columns
+    if rows is not None:
+        rows = np.asarray(rows)
+        if rows.dtype != bool or rows.shape != c["t"].shape:
+            raise ValueError(f"metrics: rows must be a bool array of shape {c['t'].shape}, got "
+                             f"{rows.dtype} {rows.shape}")
+        c = {name: col[rows] for name, col in c.items()}
     with np.errstate(over="ignore", invalid="ignore"):      # a diverged run's inf / NaN give None
-        return _metrics(log.columns, log, float(T_max))
+        return _metrics(c, log, float(T_max))
 
 
 def _metrics(c, log, T_max):
