@@ -4,6 +4,7 @@
 // structs, and step() returns the controller's own Command (overwritten by the next
 // step; .copy() keeps one), so a step costs no allocation beyond the Python call.
 #include <cstddef>
+#include <memory>
 #include <string>
 #include <vector>
 
@@ -48,15 +49,34 @@ casadi_real* at(void* base, const Field& f) {
   return reinterpret_cast<casadi_real*>(static_cast<char*>(base) + f.offset);
 }
 
-// Any real array-like of the field's exact shape (lists allowed), copied row-major.
+// The expected type of a field, for messages: "a real number" or "a real array of shape (3,)".
+std::string expected(const Field& f) {
+  if (f.rows == 0) return "a real number (float or int)";
+  return "a real array (floats or ints) of shape (" + std::to_string(f.rows) +
+         (f.cols ? ", " + std::to_string(f.cols) : std::string(",")) + ")";
+}
+
+// Any real array-like of the field's exact shape (lists allowed), copied row-major. Only real
+// numbers are values: a str ("2"), None, a bool or an array of them is a TypeError naming the
+// field and the type expected (NumPy would turn "2" into 2.0 and None into NaN).
 void assign(const char* what, const Field& f, py::handle value, void* base) {
   const std::string name = f.name;
-  py::array_t<double, py::array::c_style | py::array::forcecast> a;
+  py::array raw;
   try {
-    a = py::array_t<double, py::array::c_style | py::array::forcecast>::ensure(value);
+    raw = py::array::ensure(value);
   } catch (const py::error_already_set&) {
   }
-  if (!a || py::isinstance<py::bool_>(value)) throw py::value_error(std::string(what) + ": '" + name + "' is not a real array");
+  const char kind = raw ? raw.dtype().kind() : 'O';
+  if (kind != 'f' && kind != 'i' && kind != 'u')
+    throw py::type_error(std::string(what) + ": '" + name + "' must be " + expected(f) + ", got " +
+                         std::string(py::str(py::type::of(value).attr("__name__"))) +
+                         (py::isinstance<py::array>(value) ? " of dtype " + std::string(py::str(raw.dtype())) : ""));
+  py::array_t<double, py::array::c_style | py::array::forcecast> a;
+  try {
+    a = py::array_t<double, py::array::c_style | py::array::forcecast>::ensure(raw);
+  } catch (const py::error_already_set&) {
+  }
+  if (!a) throw py::value_error(std::string(what) + ": '" + name + "' is not a real array");
   std::vector<py::ssize_t> want;
   if (f.rows) want.push_back(f.rows);
   if (f.cols) want.push_back(f.cols);
@@ -156,7 +176,23 @@ const std::vector<std::pair<int32_t, const char*>> kStatusNames = {
     {TR_WARN_UNREALIZED, "UNREALIZED"},             {TR_WARN_LOW_THRUST, "LOW_THRUST"},
     {TR_WARN_BARRIER_STEP, "BARRIER_STEP"},         {TR_WARN_BARRIER_SUBSTEP, "BARRIER_SUBSTEP"},
     {TR_WARN_OUTSIDE_BARRIER, "OUTSIDE_BARRIER"},   {TR_ERR_INPUT, "ERR_INPUT"},
-    {TR_ERR_ATTITUDE, "ERR_ATTITUDE"},              {TR_ERR_NUMERIC, "ERR_NUMERIC"}};
+    {TR_ERR_ATTITUDE, "ERR_ATTITUDE"},              {TR_ERR_ADAPT_STEP, "ERR_ADAPT_STEP"},
+    {TR_ERR_NUMERIC, "ERR_NUMERIC"}};
+
+// {name: {lo, hi, lo_open, hi_open, scope, unit, why}} of every field with a range (the C table).
+py::dict param_ranges() {
+  py::dict out;
+  static const char* scopes[] = {"none", "entries", "diagonal"};
+  for (int code = 1; *tr_controller_field_name(code); ++code) {
+    const tr_param_range r = tr_controller_field_range(code);
+    if (r.scope == TR_RANGE_NONE) continue;
+    out[tr_controller_field_name(code)] =
+        py::dict(py::arg("lo") = static_cast<double>(r.lo), py::arg("hi") = static_cast<double>(r.hi),
+                 py::arg("lo_open") = static_cast<bool>(r.lo_open), py::arg("hi_open") = static_cast<bool>(r.hi_open),
+                 py::arg("scope") = scopes[r.scope], py::arg("unit") = r.unit, py::arg("why") = r.why);
+  }
+  return out;
+}
 
 }  // namespace
 
@@ -189,6 +225,16 @@ void bind_controller(py::module_& m) {
       .def("copy", [](const tr_cmd& c) { return c; }, "A copy that the next step does not overwrite.");
   for (auto& [bit, name] : kStatusNames) m.attr((std::string("STATUS_") + name).c_str()) = bit;
   m.attr("STATUS_ERROR_MASK") = TR_ERR_MASK;
+  m.attr("PARAM_RANGES") = param_ranges();
+  m.def("check_params", [](const py::dict& d) -> py::object {
+        const tr_params p = params_from(d);
+        auto scratch = std::make_unique<tr_controller>();
+        const int bad = tr_controller_init(scratch.get(), &p);
+        if (!bad) return py::none();
+        return py::make_tuple(tr_controller_field_name(bad), Controller::invalid_reason(p, bad));
+      }, py::arg("params"),
+      "None if Controller(params) accepts params, else (field, reason): the rules of tr_controller_init "
+      "(ranges in PARAM_RANGES, then the structural ones). Type and shape errors raise as in Controller.");
 
   py::class_<Controller>(m, "Controller", py::module_local(),
                          "The control step of the paper's Fig. 2 (cpp/tr_controller.c).\n\n"

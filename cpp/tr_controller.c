@@ -45,6 +45,188 @@ const char* tr_controller_field_name(int code) {
   return (code >= 1 && code <= (int)(sizeof tr_fields / sizeof tr_fields[0])) ? tr_fields[code - 1] : "";
 }
 
+/* Physical ranges, in tr_fields order (decision D-28): the one definition every caller meets
+ * (tr_controller_init, the Python binding, runtime/params.py through it, the firmware). They are
+ * wide: any multirotor from a 1 g micro air vehicle to a 100 kg lifter fits; what they keep out
+ * are values no airframe has, at which a step cannot give a finite command. */
+#define TR_E TR_RANGE_ENTRIES
+#define TR_D TR_RANGE_DIAGONAL
+#define TR_N TR_RANGE_NONE
+typedef struct {
+  casadi_real lo, hi;
+  int8_t lo_open, hi_open, scope;
+} tr_bounds;
+static const tr_bounds tr_ranges[] = { /* lo, hi, lo_open, hi_open, scope */
+    {TR_C(0.0), TR_C(5.0), 1, 0, TR_E},                     /* Lx */
+    {TR_C(0.0), TR_C(5.0), 1, 0, TR_E},                     /* Ly */
+    {TR_C(0.0), TR_C(5.0), 0, 0, TR_E},                     /* Lz */
+    {TR_C(1e-9), TR_C(1.0), 0, 0, TR_E},                    /* k */
+    {TR_C(0.0), TR_C(0.5), 1, 0, TR_E},                     /* kT */
+    {TR_C(1e-3), TR_C(100.0), 0, 0, TR_E},                  /* m */
+    {TR_C(1.0), TR_C(25.0), 0, 0, TR_E},                    /* g */
+    {TR_C(-5.0), TR_C(5.0), 0, 0, TR_E},                    /* r_C */
+    {TR_C(1e-7), TR_C(1e3), 0, 0, TR_D},                    /* I */
+    {TR_C(0.0), TR_C(1.0), 0, 0, TR_E},                     /* J */
+    {TR_C(0.0), TR_C(1e4), 1, 0, TR_D},                     /* KP */
+    {TR_C(0.0), TR_C(1e3), 1, 0, TR_D},                     /* KD */
+    {TR_C(0.0), TR_C(0.0), 0, 0, TR_N},                     /* P */
+    {TR_C(1e-6), TR_C(1e6), 0, 0, TR_D},                    /* Q1 */
+    {TR_C(1e-6), TR_C(1e6), 0, 0, TR_D},                    /* M */
+    {TR_C(1e-6), TR_C(1e9), 0, 0, TR_E},                    /* gamma */
+    {TR_C(-1e6), TR_C(1e6), 0, 0, TR_E},                    /* theta_bar */
+    {TR_C(-1e6), TR_C(1e6), 0, 0, TR_E},                    /* theta0 */
+    {TR_C(1e-9), TR_C(1e9), 0, 0, TR_E},                    /* h_max */
+    {TR_C(0.0), TR_C(1e3), 0, 0, TR_E},                     /* sigma */
+    {TR_C(1.0), TR_C(10.0), 0, 0, TR_E},                    /* p */
+    {TR_C(0.0), TR_C(1e3), 1, 0, TR_E},                     /* kappa */
+    {TR_C(1e-4), TR_C(0.1), 0, 0, TR_E},                    /* dt */
+    {TR_C(0.0), TR_C(1e4), 1, 0, TR_E},                     /* T_max */
+    {TR_C(0.0), TR_C(1.5707963267948966), 1, 0, TR_E},      /* alpha_max */
+    {TR_C(0.0), TR_C(1.5707963267948966), 1, 1, TR_E},      /* theta_max */
+    {TR_C(0.0), TR_C(1e3), 1, 0, TR_E},                     /* phi_filter_hz */
+    {TR_C(0.0), TR_C(0.0), 0, 0, TR_N},                     /* law */
+    {TR_C(0.0), TR_C(0.0), 0, 0, TR_N},                     /* alloc */
+    {TR_C(0.0), TR_C(0.0), 0, 0, TR_N}};                    /* adapt */
+#undef TR_E
+#undef TR_D
+#undef TR_N
+static const char tr_range_texts[][3][104] = { /* unit, why (of the range), rule (beyond it); tr_ranges order */
+    {"m", "rotor arm of a multirotor: centimetres to a few metres",
+     ""}, /* Lx */
+    {"m", "rotor arm of a multirotor: centimetres to a few metres",
+     ""}, /* Ly */
+    {"m", "rotor plane above A: zero to a few metres",
+     ""}, /* Lz */
+    {"N s^2", "T = k Omega^2 (rad/s): 1e-9 for a 3 cm propeller, 1 far beyond a 2 m one",
+     ""}, /* k */
+    {"m", "drag torque per thrust: 0.01-0.05 m for real propellers",
+     ""}, /* kT */
+    {"kg", "from a 1 g micro air vehicle to a 100 kg heavy-lift multirotor",
+     ""}, /* m */
+    {"m/s^2", "surface gravity from the Moon (1.62) to Jupiter (24.8)",
+     ""}, /* g */
+    {"m", "the centre of mass lies within the airframe (arms <= 5 m)",
+     ""}, /* r_C */
+    {"kg m^2", "a 27 g quadcopter has 1.4e-5, a 100 kg one over 3 m about 1e2",
+     "be finite, symmetric and positive definite"}, /* I */
+    {"kg m^2", "propeller inertia: 0 (massless) to far beyond a 2 m blade",
+     ""}, /* J */
+    {"1/s^2", "PD gain: a natural frequency sqrt(KP) below 100 rad/s, far beyond any airframe's",
+     "be finite, symmetric and positive definite"}, /* KP */
+    {"1/s", "PD gain: a damping rate below 1000 1/s, far beyond any airframe's",
+     "be finite, symmetric and positive definite"}, /* KD */
+    {"", "",
+     "be finite and solve (40) for KP, KD, Q1, or be all zero with KP, KD, Q1 diagonal (init computes it)"}, /* P */
+    {"", "a weight of (40): six decades either side of 1 cover any choice of units",
+     "be finite, symmetric and positive definite"}, /* Q1 */
+    {"", "a weight of (38): six decades either side of 1 cover any choice of units",
+     "be finite, symmetric and positive definite"}, /* M */
+    {"", "adaptation rate: below 1e-6 nothing adapts, above 1e9 one step jumps",
+     ""}, /* gamma */
+    {"", "acceleration-level gain (D-5): 1e6 m/s^2 per unit of Phi is no airframe's",
+     "be zero outside the block structure of (18) when adapt is blocks (D-19)"}, /* theta_bar */
+    {"", "acceleration-level gain (D-5): 1e6 m/s^2 per unit of Phi is no airframe's",
+     "be zero outside the block structure of (18) when adapt is blocks, and inside the set (37) at e = 0"}, /* theta0 */
+    {"", "barrier level of (38): h compares it with e^T M e, finite within nine decades of 1",
+     ""}, /* h_max */
+    {"", "robustness gain of (46), (47): leakage faster than 1e3 erases any adaptation",
+     ""}, /* sigma */
+    {"", "exponent of (46): a power of the norm of e^T P B, finite in double up to 10",
+     "be a natural number"}, /* p */
+    {"N", "thrust threshold of mu_kappa, a fraction of the hover thrust",
+     "be below the hover thrust m g"}, /* kappa */
+    {"s", "control period: from a 10 kHz to a 10 Hz loop",
+     ""}, /* dt */
+    {"N", "per-propeller thrust limit: up to a tonne",
+     ""}, /* T_max */
+    {"rad", "tilt limit in (0, pi/2]",
+     ""}, /* alpha_max */
+    {"rad", "pitch limit below pi/2, where Gamma(q) is singular",
+     ""}, /* theta_max */
+    {"Hz", "phi_ref filter bandwidth; also bounded by dt and r_C (the rule)",
+     "keep 2 pi f dt <= 0.8 (a stable filter) and (2 pi f)^2 |r_C| <= g / 2 (D-9)"}, /* phi_filter_hz */
+    {"", "",
+     "be none, mrac or emod"}, /* law */
+    {"", "",
+     "be independent, equal, bounded or locked (locked: a regular untilted allocation)"}, /* alloc */
+    {"", "",
+     "be blocks or full"} /* adapt */};
+typedef char tr_ranges_match_fields_[(sizeof tr_ranges / sizeof tr_ranges[0] == sizeof tr_fields / sizeof tr_fields[0] &&
+                                      sizeof tr_range_texts / sizeof tr_range_texts[0] == sizeof tr_fields / sizeof tr_fields[0])
+                                         ? 1
+                                         : -1];
+
+tr_param_range tr_controller_field_range(int code) {
+  tr_param_range r;
+  memset(&r, 0, sizeof r);
+  r.unit = r.why = r.rule = "";
+  if (code >= 1 && code <= (int)(sizeof tr_ranges / sizeof tr_ranges[0])) {
+    const tr_bounds* b = &tr_ranges[code - 1];
+    r.lo = b->lo, r.hi = b->hi, r.lo_open = b->lo_open, r.hi_open = b->hi_open, r.scope = b->scope;
+    r.unit = tr_range_texts[code - 1][0], r.why = tr_range_texts[code - 1][1], r.rule = tr_range_texts[code - 1][2];
+  }
+  return r;
+}
+
+/* The values of field code: pointer, number of entries, matrix dimension (0 for a scalar or vector). */
+static const casadi_real* tr_field_values(const tr_params* p, int code, int* n, int* dim) {
+  *dim = 0;
+  *n = 1;
+  switch (code) {
+    case F_LX: return &p->Lx;
+    case F_LY: return &p->Ly;
+    case F_LZ: return &p->Lz;
+    case F_K: return &p->k;
+    case F_KT: return &p->kT;
+    case F_M: return &p->m;
+    case F_G: return &p->g;
+    case F_RC: *n = 3; return p->r_C;
+    case F_I: *n = 9, *dim = 3; return p->I;
+    case F_J: *n = 3; return p->J;
+    case F_KP: *n = 36, *dim = 6; return p->KP;
+    case F_KD: *n = 36, *dim = 6; return p->KD;
+    case F_Q1: *n = 144, *dim = 12; return p->Q1;
+    case F_MM: *n = 144, *dim = 12; return p->M;
+    case F_GAMMA: *n = 39; return p->gamma;
+    case F_THETA_BAR: *n = TR_NTHETA_; return p->theta_bar;
+    case F_THETA0: *n = TR_NTHETA_; return p->theta0;
+    case F_HMAX: return &p->h_max;
+    case F_SIGMA: return &p->sigma;
+    case F_P_EXP: return &p->p;
+    case F_KAPPA: return &p->kappa;
+    case F_DT: return &p->dt;
+    case F_TMAX: return &p->T_max;
+    case F_ALPHA_MAX: return &p->alpha_max;
+    case F_THETA_MAX: return &p->theta_max;
+    case F_PHI_HZ: return &p->phi_filter_hz;
+    default: *n = 0; return 0;
+  }
+}
+
+/* lo <= x <= hi, strict where open; NaN fails. Compared in casadi_real, so that float(pi/2)
+ * is pi/2 in a float build. */
+static int tr_in_range(const tr_bounds* r, casadi_real x) {
+  return (r->lo_open ? x > r->lo : x >= r->lo) && (r->hi_open ? x < r->hi : x <= r->hi);
+}
+
+int tr_controller_check_ranges(const tr_params* p, int* entry, casadi_real* value) {
+  int code, i, n, dim;
+  for (code = 1; code <= (int)(sizeof tr_ranges / sizeof tr_ranges[0]); ++code) {
+    const tr_bounds* r = &tr_ranges[code - 1];
+    const casadi_real* x = tr_field_values(p, code, &n, &dim);
+    if (r->scope == TR_RANGE_NONE || !x) continue;
+    for (i = 0; i < n; ++i) {
+      if (r->scope == TR_RANGE_DIAGONAL && i % (dim + 1) != 0) continue;
+      if (!tr_in_range(r, x[i])) {
+        if (entry) *entry = n == 1 ? -1 : i;
+        if (value) *value = x[i];
+        return code;
+      }
+    }
+  }
+  return 0;
+}
+
 static int tr_finite(const casadi_real* x, int n) {
   int i;
   for (i = 0; i < n; ++i)
@@ -136,16 +318,10 @@ static int tr_lyapunov_residual_ok(const tr_params* p, const casadi_real* P) {
 
 static int tr_validate(tr_controller* c, const tr_params* p, casadi_real* P) {
   int i;
-  if (!(isfinite(p->Lx) && p->Lx > 0)) return F_LX;
-  if (!(isfinite(p->Ly) && p->Ly > 0)) return F_LY;
-  if (!(isfinite(p->Lz) && p->Lz >= 0)) return F_LZ;
-  if (!(isfinite(p->k) && p->k > 0)) return F_K;
-  if (!(isfinite(p->kT) && p->kT > 0)) return F_KT;
-  if (!(isfinite(p->m) && p->m > 0)) return F_M;
-  if (!(isfinite(p->g) && p->g > 0)) return F_G;
-  if (!tr_finite(p->r_C, 3)) return F_RC;
+  const int out_of_range = tr_controller_check_ranges(p, 0, 0); /* also every non-finite entry */
+  if (out_of_range) return out_of_range;
+  /* the ranges of a matrix bound its diagonal; the rest must be finite and make it symmetric PD */
   if (!tr_finite(p->I, 9) || !tr_spd(p->I, 3)) return F_I;
-  if (!tr_finite(p->J, 3) || !(p->J[0] > 0 && p->J[1] > 0 && p->J[2] > 0)) return F_J;
   if (!tr_finite(p->KP, 36) || !tr_spd(p->KP, 6)) return F_KP;
   if (!tr_finite(p->KD, 36) || !tr_spd(p->KD, 6)) return F_KD;
   if (!tr_finite(p->Q1, 144) || !tr_spd(p->Q1, 12)) return F_Q1;
@@ -157,25 +333,15 @@ static int tr_validate(tr_controller* c, const tr_params* p, casadi_real* P) {
   }
   if (!tr_spd(P, 12) || !tr_lyapunov_residual_ok(p, P)) return F_P;
   if (!tr_finite(p->M, 144) || !tr_spd(p->M, 12)) return F_MM;
-  for (i = 0; i < 39; ++i)
-    if (!(isfinite(p->gamma[i]) && p->gamma[i] > 0)) return F_GAMMA;
-  if (!tr_finite(p->theta_bar, TR_NTHETA_)) return F_THETA_BAR;
-  if (!tr_finite(p->theta0, TR_NTHETA_)) return F_THETA0;
-  if (!(isfinite(p->h_max) && p->h_max > 0)) return F_HMAX;
-  if (!(isfinite(p->sigma) && p->sigma >= 0)) return F_SIGMA;
-  if (!(isfinite(p->p) && p->p >= 1 && p->p == TR_FLOOR(p->p))) return F_P_EXP;
-  if (!(isfinite(p->kappa) && p->kappa > 0)) return F_KAPPA;
-  if (!(isfinite(p->dt) && p->dt > 0)) return F_DT;
-  if (!(isfinite(p->T_max) && p->T_max > 0)) return F_TMAX;
-  if (!(isfinite(p->alpha_max) && p->alpha_max > 0 && p->alpha_max <= TR_PI / 2)) return F_ALPHA_MAX;
-  if (!(isfinite(p->theta_max) && p->theta_max > 0 && p->theta_max < TR_PI / 2)) return F_THETA_MAX;
+  if (!(p->p == TR_FLOOR(p->p))) return F_P_EXP;
+  /* mu_kappa counts a vertical demand at or below kappa as no thrust: hover must not be one */
+  if (!(p->kappa < p->m * p->g)) return F_KAPPA;
   {
     /* the filter's discretization is stable for wn dt < 0.83; and phi_ref_ddot feeds back into
        v_tran through -m R r_C^x omega_dot_ref with a loop gain of about wn^2 |r_C| / g (D-9) */
     const casadi_real wn = TR_C(2.0) * TR_PI * p->phi_filter_hz;
     const casadi_real rc = TR_SQRT(p->r_C[0] * p->r_C[0] + p->r_C[1] * p->r_C[1] + p->r_C[2] * p->r_C[2]);
-    if (!(isfinite(p->phi_filter_hz) && p->phi_filter_hz > 0 && wn * p->dt <= TR_C(0.8) &&
-          wn * wn * rc <= TR_C(0.5) * p->g))
+    if (!(wn * p->dt <= TR_C(0.8) && wn * wn * rc <= TR_C(0.5) * p->g))
       return F_PHI_HZ;
   }
   if (p->law < TR_LAW_NONE || p->law > TR_LAW_EMOD) return F_LAW;
@@ -320,8 +486,30 @@ static int tr_unrealized(tr_controller* c, const casadi_real* u, const casadi_re
   return !(tr_scaled_norm(miss, 5) <= TR_C(0.01) * tr_scaled_norm(u, 5) + TR_C(1e-3));
 }
 
+/* tr(dTheta^T Gamma^-1 dTheta) of the step theta_hat -> next (both column-major 39 x 6): the
+ * squared size of one step in the norm of the constraint set (37). inf (or NaN) for an absurd step. */
+static casadi_real tr_step_weight(const tr_controller* c, const casadi_real* next) {
+  casadi_real s = TR_C(0.0);
+  int i, j;
+  for (j = 0; j < 6; ++j)
+    for (i = 0; i < 39; ++i) {
+      const casadi_real d = next[i + 39 * j] - c->theta_hat[i + 39 * j];
+      s += d * d * c->inv_gamma[i];
+    }
+  return s;
+}
+
+/* One step may move Theta_hat by at most 2 sqrt(h_max) in the Gamma^-1 norm, the diameter of the
+ * set (37) that (46) keeps Theta_hat - Theta_bar in for all time: (46) never meets the bound (both
+ * ends lie inside the set), and under (47) a larger step is no adaptation but the answer to an
+ * absurd, if finite, sample (e.g. a 1e10 rad/s reference). */
+static int tr_step_admissible(const tr_controller* c, const casadi_real* next) {
+  return tr_step_weight(c, next) <= TR_C(4.0) * c->par.h_max;
+}
+
 /* (46): one RK4 step from the sample's gain weight s0, split into 2, 4, 8, 16 substeps while a
- * stage or the end state would reach h <= 0. */
+ * stage or the end state would reach h <= 0; TR_ERR_ADAPT_STEP (Theta_hat kept) if the step is
+ * not admissible (tr_step_admissible). */
 static int32_t tr_advance_mrac(tr_controller* c, const casadi_real* phi, const tr_mrac_invariants* iv,
                                casadi_real s0) {
   const tr_params* p = &c->par;
@@ -339,6 +527,7 @@ static int32_t tr_advance_mrac(tr_controller* c, const casadi_real* phi, const t
       from = to;
     }
     if (ok) {
+      if (!tr_step_admissible(c, from)) return TR_ERR_ADAPT_STEP;
       memcpy(c->theta_hat, from, sizeof c->theta_hat);
       c->s_theta = s; /* the last pass's gain weight is that of the new theta_hat, bit for bit */
       return n > 1 ? TR_WARN_BARRIER_SUBSTEP : 0;
@@ -433,11 +622,14 @@ int32_t tr_controller_step(tr_controller* c, casadi_real t, const tr_meas* meas,
     if (!(h > TR_C(0.0))) status |= TR_WARN_OUTSIDE_BARRIER;
   }
   if (p->law == TR_LAW_MRAC && !(status & TR_WARN_OUTSIDE_BARRIER)) {
-    status |= tr_advance_mrac(c, phi, &iv, s0);
+    const int32_t adv = tr_advance_mrac(c, phi, &iv, s0);
+    if (adv & TR_ERR_MASK) return tr_hold(c, adv, cmd);
+    status |= adv;
   } else if (p->law == TR_LAW_EMOD) {
     casadi_real* next = c->theta_next;
     tr_mrac_rk4_47(p->adapt == TR_ADAPT_BLOCKS, c->theta_hat, phi, p->gamma, &iv, p->dt, next, &c->mrac_work);
     if (!tr_finite(next, TR_NTHETA_)) return tr_hold(c, TR_ERR_NUMERIC, cmd);
+    if (!tr_step_admissible(c, next)) return tr_hold(c, TR_ERR_ADAPT_STEP, cmd);
     memcpy(c->theta_hat, next, sizeof c->theta_next);
     c->s_theta = tr_mrac_gain_weight(p->adapt == TR_ADAPT_BLOCKS, c->theta_hat, c->theta_bar, c->inv_gamma);
   }

@@ -92,7 +92,8 @@ typedef struct {
 } tr_ref;
 
 /* Status bits of one step (0 = nominal). Errors (>= TR_ERR_*) mean the command is the
- * last good one (hover trim before the first good step) and Theta_hat was not advanced. */
+ * last good one (hover trim before the first good step) and nothing was advanced: Theta_hat,
+ * the phi_ref filter, t_prev and the step count are as before the step. */
 enum {
   TR_OK = 0,
   TR_WARN_THRUST_SATURATED = 1 << 0,   /* some T_i clipped to [0, T_max] */
@@ -105,6 +106,9 @@ enum {
   TR_WARN_OUTSIDE_BARRIER = 1 << 6,    /* h <= 0 at the sample: (46) undefined, Theta_hat frozen, V = 0 */
   TR_ERR_INPUT = 1 << 8,               /* non-finite measurement or reference, or t not increasing */
   TR_ERR_ATTITUDE = 1 << 9,            /* |theta| >= theta_max (Gamma singular at 90 deg) */
+  TR_ERR_ADAPT_STEP = 1 << 10,         /* the adaptive law's step would move Theta_hat by more than the diameter
+                                          2 sqrt(h_max) of the constraint set (37) in the Gamma^-1 norm: the
+                                          sample is refused as implausible (docs/controller.md) */
   TR_ERR_NUMERIC = 1 << 11             /* a non-finite intermediate; last good command held */
 };
 #define TR_ERR_MASK 0xFF00
@@ -146,10 +150,35 @@ typedef struct {
   casadi_real theta_next[TR_NTHETA_], theta_cur[TR_NTHETA_]; /* scratch of the (sub)steps */
 } tr_controller;
 
-/* Init return codes: 0 ok, else the 1-based index of the first invalid field in
- * tr_param_field_names() order (tr_controller_field_name(code) names it). */
+/* Init return codes: 0 ok, else the 1-based code of an invalid field (tr_controller_field_name(code)
+ * names it): the first out of its range (tr_controller_check_ranges), else the first breaking
+ * a structural rule (symmetric PD, (40), kappa < m g, the filter's bounds, D-19's blocks, (37)). */
 int tr_controller_init(tr_controller* c, const tr_params* par);
 const char* tr_controller_field_name(int code);
+
+/* The physical range of a real parameter (decision D-28, docs/controller.md "Parameter ranges"):
+ * lo <= x <= hi (strict where lo_open, hi_open) for every entry of a scalar or vector field (ENTRIES), or for
+ * the diagonal of a matrix that must also be symmetric PD (DIAGONAL: its off-diagonal entries are
+ * then bounded by |a_ij| <= sqrt(a_ii a_jj)). Fields without one (P, law, alloc, adapt) have NONE. */
+enum { TR_RANGE_NONE = 0, TR_RANGE_ENTRIES = 1, TR_RANGE_DIAGONAL = 2 };
+typedef struct {
+  casadi_real lo, hi;           /* in the field's unit */
+  int8_t lo_open, hi_open;      /* 1: that bound itself is excluded */
+  int8_t scope;                 /* TR_RANGE_* */
+  const char* unit;             /* SI unit of the field, "" if dimensionless */
+  const char* why;              /* the physical reason for the bounds */
+  const char* rule;             /* what init also requires of the field ("must ..."), "" if nothing */
+} tr_param_range;
+
+/* The range and rule of field code (1-based, as tr_controller_field_name); scope NONE, texts "" for
+ * an unknown code.
+ * (The texts live apart from the bounds, so a firmware that never asks links only the bounds.) */
+tr_param_range tr_controller_field_range(int code);
+
+/* The code of the first field with an entry outside its range (tr_controller_field_range), or 0;
+ * then *entry (if not null) gets the row-major index of that entry (-1 for a scalar field) and
+ * *value (if not null) its value. tr_controller_init checks this first. */
+int tr_controller_check_ranges(const tr_params* par, int* entry, casadi_real* value);
 
 /* One step at time t (s). Always fills cmd with finite, saturated values; returns cmd->status. */
 int32_t tr_controller_step(tr_controller* c, casadi_real t, const tr_meas* meas, const tr_ref* ref, tr_cmd* cmd);

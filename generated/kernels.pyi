@@ -1,5 +1,5 @@
 # GENERATED FILE - DO NOT EDIT BY HAND. Regenerate: make derive
-# derivation sha256 7df1558ba3068e47
+# derivation sha256 6fbbed854ce9b004
 """Typing stub of tiltmrac.kernels (float64 arrays in and out; see docs/kernels.md)."""
 import numpy as np
 from numpy.typing import NDArray
@@ -106,7 +106,13 @@ STATUS_BARRIER_SUBSTEP: int
 STATUS_OUTSIDE_BARRIER: int
 STATUS_ERR_INPUT: int
 STATUS_ERR_ATTITUDE: int
+STATUS_ERR_ADAPT_STEP: int
 STATUS_ERR_NUMERIC: int
+
+PARAM_RANGES: dict[str, dict]  # field -> lo, hi, lo_open, hi_open, scope ("entries" | "diagonal"), unit, why
+
+def check_params(params: dict) -> tuple[str, str] | None:
+    """None if Controller(params) accepts params, else (field, reason) from tr_controller_init's rules."""
 
 class Measurement:
     """One sample's measurements (tr_meas); arrays are writable views of the C struct."""

@@ -6,33 +6,33 @@ a dict with exactly the field names of the C struct ``tr_params``
 (``cpp/tr_controller.h``), in that struct's order (``FIELDS``):
 
 =============  ========  ==========  =============================================
-field          shape     unit        rule
+field          shape     unit        meaning (range: PARAM_RANGES, below)
 =============  ========  ==========  =============================================
-Lx, Ly         ()        m           > 0, propeller geometry (docs/conventions.md)
-Lz             ()        m           >= 0
-k              ()        N s^2       > 0, thrust coefficient of (27), T = k Omega_dot^2
-kT             ()        m           > 0, drag-to-thrust ratio of (28)
-m              ()        kg          > 0, the UAV's mass (decision D-12)
-g              ()        m/s^2       > 0
+Lx, Ly         ()        m           propeller geometry (docs/conventions.md)
+Lz             ()        m           height of the rotor plane above A
+k              ()        N s^2       thrust coefficient of (27), T = k Omega_dot^2
+kT             ()        m           drag-to-thrust ratio of (28)
+m              ()        kg          the UAV's mass (decision D-12)
+g              ()        m/s^2       gravity
 r_C            (3,)      m           estimate of the centre of mass from A, body frame
 I              (3, 3)    kg m^2      estimate of the inertia about A, symmetric PD
-J              (3,)      kg m^2      >= 0, propeller principal inertia (Jx blade axis)
+J              (3,)      kg m^2      propeller principal inertia (Jx blade axis)
 KP, KD         (6, 6)    1/s^2, 1/s  PD gains of (18), symmetric PD
 P              (12, 12)  -           computed: 0 = A_ref^T P + P A_ref + Q1 (40)
 Q1             (12, 12)  -           weight of (40), symmetric PD
 M              (12, 12)  -           constraint weight of (38), symmetric PD
-gamma          (39,)     -           > 0, Gamma = diag(gamma)
+gamma          (39,)     -           Gamma = diag(gamma)
 theta_bar      (39, 6)   -           Theta_bar, acceleration level (D-5); default 0
 theta0         (39, 6)   -           Theta_hat(t0); default 0
-h_max          ()        -           > 0, barrier level of (38)
-sigma          ()        -           >= 0, robustness gain of (46), (47)
-p              ()        -           exponent of (46), a natural number >= 1
-kappa          ()        N           > 0, threshold of mu_kappa in I_{3,3}, I_{3,6}
-dt             ()        s           > 0, control period (one RK4 step of Theta_hat)
-T_max          ()        N           > 0, per-propeller thrust limit
-alpha_max      ()        rad         in (0, pi/2], tilt limit |alpha_i| <= alpha_max
-theta_max      ()        rad         in (0, pi/2), pitch limit of a valid measurement
-phi_filter_hz  ()        Hz          > 0, bandwidth of the phi_ref differentiator
+h_max          ()        -           barrier level of (38)
+sigma          ()        -           robustness gain of (46), (47)
+p              ()        -           exponent of (46), a natural number
+kappa          ()        N           threshold of mu_kappa in I_{3,3}, I_{3,6}
+dt             ()        s           control period (one RK4 step of Theta_hat)
+T_max          ()        N           per-propeller thrust limit
+alpha_max      ()        rad         tilt limit |alpha_i| <= alpha_max
+theta_max      ()        rad         pitch limit of a valid measurement
+phi_filter_hz  ()        Hz          bandwidth of the phi_ref differentiator
 law            str       -           "mrac" (46) | "emod" (47) | "none"
 alloc          str       -           "independent" (Th. 4.2) | "equal" (Th. 4.3) | "bounded" |
                                      "locked" (every alpha_i = 0: the conventional quadcopter, D-22)
@@ -51,6 +51,13 @@ Input forms (the TOML file and ``validate``'s dict alike):
   ``Q1``, ``M``): the diagonal matrix diag(d);
 * ``"zeros"`` for ``theta_bar`` and ``theta0``, which may also be omitted (zeros);
 * ``P`` may be omitted (it is always computed); if given, it must solve (40).
+
+Ranges: every real field has a physical range (e.g. dt in [1e-4, 0.1] s, m in
+[1e-3, 100] kg), and kappa < m g, 2 pi phi_filter_hz dt <= 0.8, ...: defined once, in
+cpp/tr_controller.c (decision D-28), and checked here by the controller's own init
+(``tiltmrac.kernels.check_params``), so ``load``, ``validate`` and ``tiltmrac.Controller``
+refuse the same values with the same words. ``tiltmrac.kernels.PARAM_RANGES`` lists them;
+docs/controller.md, "Parameter ranges", gives the table with the reasons.
 
 Every failure raises ``ParameterError`` (a ``ValueError``) naming the field,
 and the file when loaded from one. ``check_initial_error(params, e0)`` checks
@@ -354,24 +361,36 @@ def _choice(name, value, allowed, source):
 # ------------------------------------------------------------------ value rules
 
 def _check_values(out, source):
-    def need(ok, name, rule):
-        if not ok:
-            raise ParameterError(name, f"must be {rule}, got {out[name]!r}", source)
-
-    for name in ("Lx", "Ly", "k", "kT", "m", "g", "h_max", "kappa", "dt", "T_max", "phi_filter_hz"):
-        need(out[name] > 0, name, "> 0")
-    need(out["Lz"] >= 0, "Lz", ">= 0")
-    need(out["sigma"] >= 0, "sigma", ">= 0")
-    need(out["p"] >= 1 and out["p"] == int(out["p"]), "p", "a natural number >= 1")
-    need(0 < out["alpha_max"] <= math.pi / 2, "alpha_max", "in (0, pi/2] rad")
-    need(0 < out["theta_max"] < math.pi / 2, "theta_max", "in (0, pi/2) rad")
-    if np.any(out["gamma"] <= 0):
-        i = int(np.argmax(out["gamma"] <= 0))
-        raise ParameterError("gamma", f"must be > 0 in every entry, gamma[{i}] = {out['gamma'][i]}", source)
-    if np.any(out["J"] < 0):
-        raise ParameterError("J", f"must be >= 0 in every entry, got {out['J']}", source)
+    """Symmetry and definiteness (with the smallest eigenvalue in the message), then the physical
+    ranges and the cross-field rules of the controller (decision D-28: defined once, in
+    cpp/tr_controller.c; tiltmrac.kernels.PARAM_RANGES lists the ranges)."""
     for name in _SPD:
         _require_spd(name, out[name], source)
+    _check_ranges(out, source)
+
+
+def _check_ranges(out, source):
+    """Ask the controller's own init (tiltmrac.kernels.check_params) with P left to it (zeros:
+    init computes P for diagonal gains; else a P of SciPy's that it accepts), so every range and
+    cross-field rule has its one definition in C and its one wording."""
+    from tiltmrac import kernels      # the compiled controller; imports neither sympy nor casadi
+
+    trial = {name: out[name] for name in FIELDS if name != "P"}
+    bad = kernels.check_params(trial if _diagonal_gains(out) else {**trial, "P": _solve_p_quietly(out)})
+    if bad is not None:
+        raise ParameterError(bad[0], bad[1], source)
+
+
+def _diagonal_gains(out):
+    return all(np.array_equal(out[n], np.diag(np.diag(out[n]))) for n in ("KP", "KD", "Q1"))
+
+
+def _solve_p_quietly(out):
+    """P of (40) for the range check only (lyapunov_p reports its own failures later); zeros if none."""
+    try:
+        return lyapunov_p(out["KP"], out["KD"], out["Q1"])
+    except (ParameterError, ValueError, np.linalg.LinAlgError):
+        return np.zeros((12, 12))
 
 
 def _require_spd(name, A, source):
@@ -380,9 +399,17 @@ def _require_spd(name, A, source):
     if asym > _SYM_RTOL * float(np.max(np.abs(A))):
         raise ParameterError(name, f"must be symmetric: max |{name} - {name}^T| = {asym:.3g}", source)
     if not _is_pd(A):
-        lam = float(np.min(np.linalg.eigvalsh(0.5 * (A + A.T))))
-        raise ParameterError(name, f"must be positive definite: Cholesky fails (smallest eigenvalue "
-                                   f"{lam:.3g})", source)
+        raise ParameterError(name, f"must be positive definite: Cholesky fails{_smallest_eigenvalue(A)}", source)
+
+
+def _smallest_eigenvalue(A):
+    """" (smallest eigenvalue x)" for the message, or "" when LAPACK cannot say (entries near 1e308)."""
+    try:
+        with np.errstate(all="ignore"):
+            lam = float(np.min(np.linalg.eigvalsh(0.5 * (A + A.T))))
+    except np.linalg.LinAlgError:
+        return ""
+    return f" (smallest eigenvalue {lam:.3g})" if math.isfinite(lam) else ""
 
 
 def _is_pd(A):

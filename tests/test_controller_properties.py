@@ -106,11 +106,11 @@ except ImportError:  # pragma: no cover
 # ---------------------------------------------------------------------------
 
 NAMES = ["THRUST_SATURATED", "TILT_SATURATED", "UNREALIZED", "LOW_THRUST", "BARRIER_STEP",
-         "BARRIER_SUBSTEP", "OUTSIDE_BARRIER", "ERR_INPUT", "ERR_ATTITUDE", "ERR_NUMERIC"]
+         "BARRIER_SUBSTEP", "OUTSIDE_BARRIER", "ERR_INPUT", "ERR_ATTITUDE", "ERR_NUMERIC", "ERR_ADAPT_STEP"]
 BIT = {n: getattr(K, "STATUS_" + n) for n in NAMES}
 THRUST_SAT, TILT_SAT, UNREALIZED, LOW_THRUST = (BIT[n] for n in NAMES[:4])
 BARRIER_STEP, BARRIER_SUBSTEP, OUTSIDE = (BIT[n] for n in NAMES[4:7])
-ERR_INPUT, ERR_ATTITUDE, ERR_NUMERIC = (BIT[n] for n in NAMES[7:])
+ERR_INPUT, ERR_ATTITUDE, ERR_NUMERIC, ERR_ADAPT = (BIT[n] for n in NAMES[7:])
 ERR_MASK = K.STATUS_ERROR_MASK
 KNOWN = 0
 for _b in BIT.values():
@@ -368,14 +368,15 @@ class Harness:
             # every error (KV2 fixed: also emod's non-finite RK4) is exactly one error bit, no
             # warning, the last good command, and nothing advanced (t_prev: self.t_prev stays,
             # so the next step's ERR_INPUT iff t <= t_prev checks the C's t_prev too)
-            assert expect is not None or st_ == ERR_NUMERIC, cmd.flags()
+            # (or the adaptive step refused as too large: docs/controller.md, ERR_ADAPT_STEP)
+            assert expect is not None or st_ in (ERR_NUMERIC, ERR_ADAPT), cmd.flags()
             assert same_command(c, self.last_good, self.rtol if self.trim else None), (
                 "error did not hold the last good command", c, self.last_good)
             if self.trim:  # the trim as the C holds it, bit for bit from now on
                 self.last_good, self.trim = c, False
             assert np.array_equal(th0, th1), "Theta_hat advanced on an error"
             assert steps1 == steps0, "steps advanced on an error"
-            SEEN["held_" + ("numeric" if st_ == ERR_NUMERIC else "input")] += 1
+            SEEN["held_" + ("numeric" if st_ in (ERR_NUMERIC, ERR_ADAPT) else "input")] += 1
             return cmd
 
         # --- a good step

@@ -353,7 +353,10 @@ def test_initial_error_on_the_boundary_is_rejected():
 
 
 def test_initial_gains_outside_name_theta0():
-    d = params.validate(with_(adapt="full", theta0=np.full((39, 6), 1.3).tolist()))   # 234 * 1.69 / 2 = 197.7
+    outside = np.full((39, 6), 1.3)                                  # 234 * 1.69 / 2 = 197.7 > 185.5
+    with pytest.raises(ParameterError, match="'theta0'.*inside the set \\(37\\)"):   # the controller's init rule
+        params.validate(with_(adapt="full", theta0=outside.tolist()))
+    d = dict(params.validate(with_(adapt="full")), theta0=outside)
     with pytest.raises(ParameterError, match="'theta0'"):
         params.check_initial_error(d, np.zeros(12))
 
