@@ -1,6 +1,8 @@
 # tiltmrac: `make all` sets up, derives, builds, runs the cross-check self-test, then flies the
 # paper's cart-pulling test with all four laws and writes its report (runs/paper/report/);
 # `make test` runs every test. Both start from nothing on a fresh machine.
+# Every target that compiles or installs lists all the files it reads, so an edit anywhere in
+# generated/, cpp/ (cpp/sim/ too), runtime/ or derive/ rebuilds (tests/test_makefile.py).
 SHELL := /bin/bash
 PYTHON ?= python3
 VENV := .venv
@@ -9,22 +11,29 @@ PIP := $(VENV)/bin/pip
 STAMPS := .stamps
 
 DERIVE_SRC := $(shell find derive -name '*.py' -o -name '*.jinja')
-BUILD_SRC := $(wildcard generated/*) $(wildcard cpp/*) $(shell find runtime derive -name '*.py') CMakeLists.txt pyproject.toml
+# every file below generated/ and cpp/ (a wildcard would list the folder cpp/sim, not its files)
+BUILD_SRC := $(shell find generated cpp -type f) $(shell find runtime derive -name '*.py') CMakeLists.txt pyproject.toml
 
-.PHONY: all setup derive build selftest paper test bench clean
+.PHONY: all setup derive build selftest paper test test-fast mutants bench clean
 
 all: paper
 
 ## setup: the virtual environment with every pinned dependency (pyproject.toml)
 setup: $(STAMPS)/venv
-$(STAMPS)/venv: pyproject.toml
-	@mkdir -p $(STAMPS)
+$(STAMPS)/venv: $(STAMPS)/requirements.txt
 	test -x $(PY) || $(PYTHON) -m venv $(VENV)
 	$(PIP) install -q --upgrade pip
-	$(PIP) install -q $$($(PYTHON) -c "import tomllib; d = tomllib.load(open('pyproject.toml', 'rb')); \
-	  p = d['project']; print(' '.join(d['build-system']['requires'] + p['dependencies'] + \
-	  [r for extra in p['optional-dependencies'].values() for r in extra]))")
+	$(PIP) install -q $$(cat $<)
 	@touch $@
+
+# pyproject.toml's pins, one a line; rewritten only when they change, so an edit elsewhere in
+# pyproject.toml (a pytest marker) does not reinstall the environment and rederive
+$(STAMPS)/requirements.txt: pyproject.toml
+	@mkdir -p $(STAMPS)
+	@$(PYTHON) -c "import tomllib; d = tomllib.load(open('pyproject.toml', 'rb')); \
+	  p = d['project']; print('\n'.join(d['build-system']['requires'] + p['dependencies'] + \
+	  [r for extra in p['optional-dependencies'].values() for r in extra]))" > $@.tmp
+	@if cmp -s $@.tmp $@; then rm $@.tmp; else mv $@.tmp $@; fi
 
 ## derive: regenerate generated/ from derive/ (only when a derivation source changed)
 derive: $(STAMPS)/derive
@@ -46,9 +55,19 @@ selftest: $(STAMPS)/build
 paper: selftest
 	$(VENV)/bin/tiltmrac paper --out runs/paper
 
-## test: every test (cross-checks, symbolic proofs, property tests, staleness)
+## test: every test (cross-checks, symbolic proofs, property tests, staleness, flights in real time)
 test: $(STAMPS)/build
 	$(PY) -m pytest -q
+
+## test-fast: the suite without the tests marked slow (real-time flights, multi-process Dask;
+## tests/conftest.py marks them), for the edit-test loop
+test-fast: $(STAMPS)/build
+	$(PY) -m pytest -q -m "not slow"
+
+## mutants: apply each mutant of tests/mutants/*.toml in a scratch copy, run its tests, report
+## killed / survived / stale (on demand; MUTANTS=name,... picks some)
+mutants: $(STAMPS)/build
+	$(PY) tools/mutants.py $(if $(MUTANTS),--only $(MUTANTS))
 
 ## bench: derive time, kernel sizes, the control step's speed, firmware size and stack into BENCHMARKS.md
 bench: $(STAMPS)/build firmware firmware-host bench-sim bench-plant-step bench-campaign

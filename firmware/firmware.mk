@@ -20,7 +20,10 @@ FW_TIMEOUT ?= 120
 # the image's exit status is QEMU's (SYS_EXIT_EXTENDED)
 FW_QEMU := qemu-system-arm -M mps2-an386 -cpu cortex-m4 -display none -monitor none -serial none \
   -chardev stdio,id=semihost -semihosting-config enable=on,target=native,chardev=semihost
-FW_SUBMAKE = $(MAKE) --no-print-directory -f firmware/firmware.mk FW_INNER=1 PY=$(PY)
+# FW_PACKAGE: the installed package's stamp, when the top Makefile includes this file; the
+# replay data is computed with it (tiltmrac.kernels.theta), so a rebuilt package remakes it
+FW_SUBMAKE = $(MAKE) --no-print-directory -f firmware/firmware.mk FW_INNER=1 PY=$(PY) \
+  $(if $(STAMPS),FW_PACKAGE=$(STAMPS)/build)
 
 .PHONY: firmware firmware-host firmware-run firmware-report
 
@@ -82,7 +85,7 @@ fw-image: $(FW_ELF)
 	@echo "firmware: $(FW_ELF) ($(words $(FW_LIB_SRCS)) controller sources: $(notdir $(FW_LIB_SRCS)))"
 fw-host: $(FW_HOST)
 
-$(FW_DIR)/replay_data.h: firmware/make_replay.py
+$(FW_DIR)/replay_data.h: firmware/make_replay.py $(FW_PACKAGE)
 	@mkdir -p $(@D)
 	$(PY) firmware/make_replay.py --out $@
 
