@@ -113,6 +113,9 @@ def step_invariants(e, P, M, sigma, p):
     then eta = a + V b and (46) is, element by element,
     dTheta_ij = gamma_i (Phi_i eta_j - c dTheta_ij) / (1 + V),
     V = (ePe + s) / (h_max - eMe - s), s = sum_ij dTheta_ij² / gamma_i.
+    generated/tr_mrac_step.c writes these as loops (tr_mrac_step_invariants);
+    tests/test_mrac_invariants.py evaluates this function over RK4 steps and
+    checks the C against it, so the two cannot drift apart unnoticed.
     """
     a = error_weight(e, P)
     return ((e.T * P * e)[0, 0], (e.T * M * e)[0, 0], a, (M * e)[6:12, 0].T, sigma * norm(a) ** p)
@@ -134,6 +137,7 @@ def constrained_rhs_structured(theta_hat, e, phi, theta_bar, P, M, gamma, h_max,
 
 
 def emod_invariants(e, P, sigma):
-    """(47)'s fixed parts over a step: a = e^T P B (1, 6) and c = sigma |e^T P B|."""
+    """(47)'s fixed parts over a step: a = e^T P B (1, 6) and c = sigma |e^T P B|
+    (tr_mrac_step_invariants' a and c_emod; tests/test_mrac_invariants.py)."""
     a = error_weight(e, P)
     return a, sigma * norm(a)

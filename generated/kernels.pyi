@@ -1,5 +1,5 @@
 # GENERATED FILE - DO NOT EDIT BY HAND. Regenerate: make derive
-# derivation sha256 7df1558ba3068e47
+# derivation sha256 b814b5db98a7783e
 """Typing stub of tiltmrac.kernels (float64 arrays in and out; see docs/kernels.md)."""
 import numpy as np
 from numpy.typing import NDArray

@@ -6,7 +6,7 @@
  *              -> (P[12, 12])
  *              matrices column-major, as CasADi stores them
  * Total ops:   236
- * Inputs:      derivation sha256 7df1558ba3068e47 (the .py and .jinja files of derive/;
+ * Inputs:      derivation sha256 b814b5db98a7783e (the .py and .jinja files of derive/;
  *              sympy 1.14.0, casadi 3.8.2)
  * Regenerate:  make derive
  * ======================================================================== */

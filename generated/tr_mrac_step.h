@@ -2,7 +2,7 @@
  * GENERATED FILE - DO NOT EDIT BY HAND.
  * Kernel:      structured RK4 steps of (46) and (47), and w of (36)
  * Derived by:  derive.mrac.step_invariants, derive.mrac.constrained_rhs_structured, derive.mrac.rk4_step, derive.mrac.adaptive_w
- * Inputs:      derivation sha256 7df1558ba3068e47 (the .py and .jinja files of derive/;
+ * Inputs:      derivation sha256 b814b5db98a7783e (the .py and .jinja files of derive/;
  *              sympy 1.14.0, casadi 3.8.2)
  * Regenerate:  make derive
  * ======================================================================== */
