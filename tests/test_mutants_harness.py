@@ -92,3 +92,16 @@ def test_the_seed_mutants_are_fresh_and_spread():
             assert (ROOT / t.split("::")[0]).is_file(), (m.name, t)
     places = {m.file.split("/")[0] if not m.file.startswith("cpp/sim/") else "cpp/sim" for m in seed}
     assert places >= {"derive", "cpp", "cpp/sim", "runtime"}
+
+
+def test_readme_mutants_example_runs_as_written():
+    """The README's `make mutants` block, but for its last line (the whole list takes minutes)."""
+    readme = (ROOT / "README.md").read_text()
+    text = readme.split("`make mutants` asks", 1)[1]
+    block = text.split("```sh\n", 1)[1].split("```", 1)[0]
+    lines = [line for line in block.splitlines() if line.startswith(".venv/bin/python tools/mutants.py")]
+    assert len(lines) == 2 and "make mutants" in block
+    for line in lines:
+        r = subprocess.run(["bash", "-e", "-c", line], cwd=ROOT, capture_output=True, text=True, timeout=600)
+        assert r.returncode == 0, r.stdout + r.stderr
+    assert "1 of 1 killed" in r.stdout
