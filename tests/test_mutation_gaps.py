@@ -185,3 +185,22 @@ def test_phi_ref_filter_step_response(hz):
     peak = abs(step) * wn / np.e                              # of the continuous rate, at t = 1 / wn
     assert np.max(np.abs(rate[1:] - continuous)) <= 1.5 * wn * dt * peak
     assert np.min(rate[1:] * np.sign(step)) > -1e-3 * peak    # critically damped: the rate never reverses
+
+
+# ------------------------------------------------------------------ the servo loop
+
+def test_servo_steps_to_its_goal_without_overshoot():
+    """The simulated AX-12A loop is critically damped (alpha'' = wn^2 (goal - alpha) - 2 wn alpha'):
+    a 0.3 rad step settles on the goal without passing it (half the damping overshoots by ~16 %)."""
+    sc = load(SCENARIO)
+    par = sc.controller_params()
+    cfg = flight.sim_config(sc, 0.0)
+    cfg.update(servo_offset=np.zeros(4), servo_resolution=0.0)
+    f = kernels.Flight(cfg, par, flight.reference_rows(sc, 10, par["dt"]))
+    goal = 0.3
+    peak = 0.0
+    for _ in range(int(sc.plant["rate_hz"])):                 # 1 s, one plant step at a time
+        f.hold(np.zeros(4), np.full(4, goal), 1)
+        peak = max(peak, float(np.max(f.state["alpha"])))
+    assert peak <= goal * (1 + 1e-3)
+    np.testing.assert_allclose(f.state["alpha"], goal, rtol=1e-2)
