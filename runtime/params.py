@@ -20,7 +20,7 @@ J              (3,)      kg m^2      >= 0, propeller principal inertia (Jx blade
 KP, KD         (6, 6)    1/s^2, 1/s  PD gains of (18), symmetric PD
 P              (12, 12)  -           computed: 0 = A_ref^T P + P A_ref + Q1 (40)
 Q1             (12, 12)  -           weight of (40), symmetric PD
-M              (12, 12)  -           constraint weight of (38), symmetric PD
+M              (12, 12)  -           constraint weight of (38), symmetric PD; "P": P of (40)
 gamma          (39,)     -           > 0, Gamma = diag(gamma)
 theta_bar      (39, 6)   -           Theta_bar, acceleration level (D-5); default 0
 theta0         (39, 6)   -           Theta_hat(t0); default 0
@@ -50,13 +50,18 @@ Input forms (the TOML file and ``validate``'s dict alike):
 * ``{ diag = [d1, ..., dn] }`` for a square matrix (``I``, ``KP``, ``KD``,
   ``Q1``, ``M``): the diagonal matrix diag(d);
 * ``"zeros"`` for ``theta_bar`` and ``theta0``, which may also be omitted (zeros);
-* ``P`` may be omitted (it is always computed); if given, it must solve (40).
+* ``P`` may be omitted (it is always computed); if given, it must solve (40);
+* ``"P"`` for ``M``: the solution P of (40) for the given KP, KD, Q1, which meets
+  Theorem 5.1's premise A_ref^T M + M A_ref <= 0 (the left side is then -Q1).
 
 Every failure raises ``ParameterError`` (a ``ValueError``) naming the field,
 and the file when loaded from one. ``check_initial_error(params, e0)`` checks
 that the initial point lies in the constraint set (37). A matrix ``M`` for which
 ``A_ref^T M + M A_ref`` is not negative semidefinite, as Theorem 5.1 assumes,
 raises only a ``ParameterWarning``: the paper's own ``M = 1_12`` is such a matrix.
+``lyapunov_margin(KP, KD, M)`` is the number both report: the largest eigenvalue
+of A_ref^T M + M A_ref (<= 0 when the premise holds), and ``premise_report``
+says it in one line.
 
 SciPy is needed (imported when P is computed), sympy and casadi never.
 """
@@ -72,7 +77,8 @@ import warnings
 import numpy as np
 
 __all__ = ["FIELDS", "LAWS", "ALLOCS", "ParameterError", "ParameterWarning",
-           "load", "validate", "check_initial_error", "reference_matrix", "lyapunov_p"]
+           "load", "validate", "check_initial_error", "reference_matrix", "lyapunov_p",
+           "M_FROM_P", "lyapunov_margin", "premise_holds", "premise_report"]
 
 #: The fields of tr_params, in the struct's order.
 FIELDS = ("Lx", "Ly", "Lz", "k", "kT", "m", "g", "r_C", "I", "J", "KP", "KD", "P", "Q1", "M",
@@ -92,6 +98,10 @@ _SPD = ("I", "KP", "KD", "Q1", "M")                  # symmetric positive defini
 _OPTIONAL = ("P", "theta_bar", "theta0")               # P computed, thetas default to zeros
 _SYM_RTOL = 1e-12                                      # symmetry, relative to max |entry|
 _P_RTOL = 1e-9                                         # residual of (40) accepted for a given P
+_MARGIN_RTOL = 1e-12                                   # A_ref^T M + M A_ref <= 0 to rounding
+
+#: The value of ``M`` that asks for P of (40) (Theorem 5.1's premise on M met by construction).
+M_FROM_P = "P"
 
 
 class ParameterError(ValueError):
@@ -147,9 +157,10 @@ def _validate(raw, source, stacklevel):
         raise ParameterError(None, f"parameters must be a table (dict), got {type(raw).__name__}", source)
     _check_keys(raw, source)
 
+    m_from_p = _is_m_from_p(raw["M"])
     out = {}
     for name in FIELDS:
-        if name in ("P", "law", "alloc", "adapt"):
+        if name in ("P", "law", "alloc", "adapt") or (name == "M" and m_from_p):
             continue
         if name in _SCALARS:
             out[name] = _scalar(name, raw[name], source)
@@ -165,6 +176,8 @@ def _validate(raw, source, stacklevel):
     A = reference_matrix(out["KP"], out["KD"])
     _require_hurwitz(A, source)
     out["P"] = lyapunov_p(out["KP"], out["KD"], out["Q1"], source=source)
+    if m_from_p:
+        out["M"] = out["P"].copy()
     if "P" in raw:
         _check_given_p(_array("P", raw["P"], source), A, out["Q1"], source)
     _warn_if_m_not_lyapunov(A, out["M"], source, stacklevel)
@@ -203,6 +216,38 @@ def lyapunov_p(KP, KD, Q1, *, source=None) -> np.ndarray:
     if not _is_pd(P):
         raise ParameterError("P", "the solution of (40) is not positive definite", source)
     return P
+
+
+def lyapunov_margin(KP, KD, M) -> float:
+    """Largest eigenvalue of A_ref^T M + M A_ref (symmetrized); KP, KD (6, 6), M (12, 12).
+
+    Theorem 5.1 asks A_ref^T M + M A_ref <= 0 of the constraint weight M in (38): the
+    premise holds when this is <= 0 (to rounding, see ``premise_holds``). For the
+    paper's gains it is +49.84 with M = 1_12 and -lambda_min(Q1) = -1 with M = P.
+    """
+    A = reference_matrix(KP, KD)
+    M = np.asarray(M, dtype=float)
+    S = A.T @ M + M @ A
+    return float(np.max(np.linalg.eigvalsh(0.5 * (S + S.T))))
+
+
+def premise_holds(KP, KD, M) -> bool:
+    """True when A_ref^T M + M A_ref <= 0 to rounding (1e-12 of its largest entry, at least 1e-12)."""
+    A = reference_matrix(KP, KD)
+    M = np.asarray(M, dtype=float)
+    scale = max(1.0, float(np.max(np.abs(A.T @ M + M @ A))))
+    return lyapunov_margin(KP, KD, M) <= _MARGIN_RTOL * scale
+
+
+def premise_report(params: dict) -> str:
+    """One line: whether params' M meets Theorem 5.1's A_ref^T M + M A_ref <= 0, and by how much.
+
+    params: a dict returned by ``load``/``validate``.
+    """
+    lam = lyapunov_margin(params["KP"], params["KD"], params["M"])
+    verdict = "meets" if premise_holds(params["KP"], params["KD"], params["M"]) else "violates"
+    return (f"M {verdict} Theorem 5.1's premise A_ref^T M + M A_ref <= 0 "
+            f"(largest eigenvalue {lam:.4g})")
 
 
 def check_initial_error(params: dict, e0) -> None:
@@ -302,7 +347,8 @@ def _array(name, value, source):
     if isinstance(value, str):
         if value == "zeros" and name in ("theta_bar", "theta0"):
             return np.zeros(shape)
-        allowed = ' or "zeros"' if name in ("theta_bar", "theta0") else ""
+        allowed = ' or "zeros"' if name in ("theta_bar", "theta0") else \
+            f' or "{M_FROM_P}" (the solution of (40))' if name == "M" else ""
         raise ParameterError(name, f"must be an array of shape {shape}{allowed}, got {value!r}", source)
     if isinstance(value, dict):
         if set(value) != {"diag"} or len(shape) != 2 or shape[0] != shape[1]:
@@ -371,7 +417,8 @@ def _check_values(out, source):
     if np.any(out["J"] < 0):
         raise ParameterError("J", f"must be >= 0 in every entry, got {out['J']}", source)
     for name in _SPD:
-        _require_spd(name, out[name], source)
+        if name in out:                                   # M = "P" is set once P is solved
+            _require_spd(name, out[name], source)
 
 
 def _require_spd(name, A, source):
@@ -413,14 +460,18 @@ def _check_given_p(P, A, Q1, source):
                                   f"max |A_ref^T P + P A_ref + Q1| = {res:.3g} (omit P)", source)
 
 
+def _is_m_from_p(value):
+    return isinstance(value, str) and value == M_FROM_P
+
+
 def _warn_if_m_not_lyapunov(A, M, source, stacklevel):
-    S = A.T @ M + M @ A
-    lam = float(np.max(np.linalg.eigvalsh(0.5 * (S + S.T))))
-    if lam > 1e-12 * max(1.0, float(np.max(np.abs(S)))):
+    KP, KD = -A[6:, :6], -A[6:, 6:]
+    if not premise_holds(KP, KD, M):
+        lam = lyapunov_margin(KP, KD, M)
         where = f"{source}: " if source else ""
         warnings.warn(
             f"{where}parameter 'M': A_ref^T M + M A_ref is not negative semidefinite (largest eigenvalue "
             f"{lam:.4g} > 0), which Theorem 5.1 requires of M in (38); the barrier guarantee of (46) "
             f"does not follow. The paper's own flight-test choice M = 1_12 violates it too "
-            f"(A_ref^T + A_ref is indefinite unless K_P = 1_6).",
+            f"(A_ref^T + A_ref is indefinite unless K_P = 1_6); M = \"{M_FROM_P}\" meets it (decision D-29).",
             ParameterWarning, stacklevel=stacklevel)
