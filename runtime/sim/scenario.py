@@ -11,7 +11,10 @@ every key and returns a frozen ``Scenario``:
   frame is left with a positive-definite inertia once the four spinning groups are
   taken out; the plant step must resolve the motor, servo and rope dynamics);
 * ``[controller]`` is checked by ``runtime/params.py`` (the tr_params validator),
-  with its errors re-raised under the dotted key ``controller.<field>``.
+  with its errors re-raised under the dotted key ``controller.<field>``;
+* a file may start from another: ``extends = "paper_cart.toml"`` (a path relative to
+  the file) reads that scenario first and replaces the keys this file gives, key by
+  key (a whole value each), so a variant states only what it changes (decision D-29).
 
 Every failure raises ``ScenarioError`` (a ``ValueError``) with ``key``, ``reason``
 and ``source`` (the file, or the ``--set`` text). Units are SI; angles in the unit
@@ -173,6 +176,13 @@ class Scenario:
         """
         return _controller_params(self.controller, self.law if law is None else law, self.path)
 
+    def premise_report(self) -> str:
+        """Whether controller.M meets Theorem 5.1's A_ref^T M + M A_ref <= 0, with the largest
+        eigenvalue (runtime/params.py ``premise_report``); one line."""
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore", _params.ParameterWarning)
+            return _params.premise_report(self.controller_params())
+
     def with_law(self, law: str) -> "Scenario":
         """A copy flying ``law`` (a LAWS name); raises ScenarioError if the controller rejects it."""
         _check_law(law, self.path)
@@ -224,11 +234,7 @@ def load(path, overrides=()) -> Scenario:
     OSError (FileNotFoundError, ...) if the file cannot be read.
     """
     source = os.fspath(path)
-    with open(source, "rb") as f:
-        try:
-            raw = tomllib.load(f)
-        except tomllib.TOMLDecodeError as err:
-            raise ScenarioError(None, f"not valid TOML: {err}", source) from None
+    raw = _extended(_read_toml(source), source)
     overrides = tuple(overrides)
     dotted = {}
     for text in overrides:
@@ -243,6 +249,43 @@ def load(path, overrides=()) -> Scenario:
         if text is None:
             raise
         raise ScenarioError(err.key, err.reason, f"{source} (--set {text})") from None
+
+
+#: The top-level key naming the scenario a file starts from (``load``).
+EXTENDS = "extends"
+
+
+def _read_toml(source):
+    with open(source, "rb") as f:
+        try:
+            return tomllib.load(f)
+        except tomllib.TOMLDecodeError as err:
+            raise ScenarioError(None, f"not valid TOML: {err}", source) from None
+
+
+def _extended(raw, source):
+    """raw with its ``extends`` base read first: the base's tables, this file's keys over them.
+
+    One level only (the base may not extend another), so every value is in one of two files.
+    """
+    if EXTENDS not in raw:
+        return raw
+    base_name = raw.pop(EXTENDS)
+    if not isinstance(base_name, str) or not base_name:
+        raise ScenarioError(EXTENDS, f"must be a scenario file name (a string), got {base_name!r}", source)
+    base_path = os.path.join(os.path.dirname(source), base_name)
+    try:
+        base = _read_toml(base_path)
+    except OSError as err:
+        raise ScenarioError(EXTENDS, f"cannot read {base_path}: {err.strerror or err}", source) from None
+    if EXTENDS in base:
+        raise ScenarioError(EXTENDS, f"{base_path} extends another scenario; only one level is allowed", source)
+    for key, value in raw.items():
+        if isinstance(value, dict) and isinstance(base.get(key), dict):
+            base[key] = {**base[key], **value}
+        else:
+            base[key] = value
+    return base
 
 
 def parse_override(text: str):
