@@ -375,8 +375,15 @@ def fig9_tilt(runs: list[Run]) -> Figure:
 
 
 def fig10_h(runs: list[Run]) -> Figure:
-    """Fig. 10: the constraint function h (38), its zero line and first violations."""
-    fig, axes = _new_figure(1, "Paper Fig. 10: constraint function h(e, ΔΘ)")
+    """Fig. 10: the constraint function h (38), its zero line and first violations (top); V (39)
+    and ||dTheta||_{F,Gamma^-1} on a logarithmic axis (bottom).
+
+    At the paper's h_max = 185.5, h stays within a few units of h_max while V is about 1e-3 and
+    ||dTheta|| below 1: on h's axis both would be flat lines at zero, so they get their own panel.
+    V is drawn in the law's style, ||dTheta|| in the law's colour, dotted; V = 0 (logged outside
+    the barrier's domain, h <= 0) is left out of the log axis.
+    """
+    fig, axes = _new_figure(2, "Paper Fig. 10: constraint function h(e, ΔΘ), V and ‖ΔΘ‖")
     ax = axes[0]
     n_marked = 0
     for run in runs:
@@ -391,9 +398,27 @@ def fig10_h(runs: list[Run]) -> Figure:
             n_marked += 1
     ax.axhline(0.0, color="black", linewidth=1.0)
     _symlog_below(ax, runs)
+    _v_and_dtheta(axes[1], runs)
     marker = Line2D([], [], color="0.3", marker="v", linestyle="none", label="first h ≤ 0")
-    _decorate(fig, axes, runs, [marker])
+    v_line = Line2D([], [], color="0.3", linestyle="-", label="V (39), lower panel")
+    d_line = Line2D([], [], color="0.3", linestyle=DTHETA_STYLE, label="‖ΔΘ‖_F,Γ⁻¹, lower panel")
+    _decorate(fig, axes, runs, [marker, v_line, d_line])
     return fig
+
+
+#: Line style of ||dTheta|| in Fig. 10's lower panel (V takes the law's own style).
+DTHETA_STYLE = (0, (1, 1.5))
+
+
+def _v_and_dtheta(ax, runs: list[Run]):
+    """V and ||dTheta||_{F,Gamma^-1} of each run on a log axis; non-positive samples are gaps."""
+    for run in runs:
+        v = np.where(run.col("V") > 0, run.col("V"), np.nan)
+        d = np.where(run.col("dtheta_norm") > 0, run.col("dtheta_norm"), np.nan)
+        _plot(ax, run, v)
+        ax.plot(run.col("t"), d, color=LAW_STYLE[run.law]["color"], linestyle=DTHETA_STYLE, linewidth=1.1)
+    ax.set_yscale("log")
+    ax.set_ylabel("V, ‖ΔΘ‖ (log)")
 
 
 def _symlog_below(ax, runs: list[Run]):
