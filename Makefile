@@ -63,3 +63,11 @@ clean:
 include firmware/firmware.mk
 # make bench-sim (the simulator beside RotorPy, in its own .venv-bench)
 include benchmarks/bench.mk
+
+# ---------------------------------------------------------------------------- the barrier study
+## barrier-study: (46) against (47) and pd over h_max, M, random draws, controller rates and a 300 s
+## hover, as campaigns (runs/barrier-study/), written into docs/barrier-study.md and its figures
+.PHONY: barrier-study
+barrier-study: $(STAMPS)/build
+	$(PY) -m tiltmrac.runtime.campaign.barrier_study --runs runs/barrier-study \
+	    --page docs/barrier-study.md --figures docs/barrier-study

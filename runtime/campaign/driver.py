@@ -128,6 +128,13 @@ def client_for(scheduler: str, workers: int | None):
     return Client(scheduler, timeout="20s"), None
 
 
+def campaign_meta(scenario, *, n: int, laws: list, vary: list, seed: int, base_overrides=()) -> dict:
+    """DIR/campaign.json of a campaign: what a rerun into DIR must match (n may grow)."""
+    return {"scenario": str(scenario), "varied": [parse_vary(t).column for t in vary],
+            "dists": {parse_vary(t).column: t.split("=", 1)[1].strip() for t in vary},
+            "seed": int(seed), "laws": list(laws), "n": int(n), "base_overrides": list(base_overrides)}
+
+
 def run_campaign(scenario: str, *, n: int, laws: list, vary: list, seed: int, out, scheduler: str = "local",
                  workers: int | None = None, base_overrides=(), progress: bool = True, print_fn=print) -> dict:
     """Fly the campaign into ``out``; returns {"flown": runs flown now, "skipped": runs already there,
@@ -136,9 +143,7 @@ def run_campaign(scenario: str, *, n: int, laws: list, vary: list, seed: int, ou
     _check(n, laws, vary_texts, seed, scenario, base_overrides)
     out = Path(out)
     (out / "parts").mkdir(parents=True, exist_ok=True)
-    meta = {"scenario": str(scenario), "varied": [parse_vary(t).column for t in vary_texts],
-            "dists": {parse_vary(t).column: t.split("=", 1)[1].strip() for t in vary_texts},
-            "seed": int(seed), "laws": laws, "n": int(n), "base_overrides": list(base_overrides)}
+    meta = campaign_meta(scenario, n=n, laws=laws, vary=vary_texts, seed=seed, base_overrides=base_overrides)
     check_or_write_meta(out, meta)
     done = finished_runs(out)
     todo = [k for k in range(n) if k not in done]
