@@ -320,6 +320,8 @@ def cell_numbers(d: Path) -> dict:
                     "pitch": percentiles(np.asarray(cols["pitch_Linf_deg"], float)[mine])}
     if "crmrac" in out and "emod" in out:
         out["paired"] = paired_difference(cols, ok)
+    out["flights"] = int(ok.sum())
+    out["flight_s"] = float(np.nansum(np.asarray(cols["wall_s"], float)[ok]))   # each flight's own C time
     return out
 
 
@@ -463,34 +465,57 @@ def paired_table(grid: dict) -> list[str]:
     return lines
 
 
-def conclusion(grid: dict) -> list[str]:
-    """The plain conclusion, computed from the grid: cells where (46) stayed inside C on more
-    draws than (47), cells where the reverse holds, and the tracking cost where both completed."""
-    better, worse = [], []
-    for m in SCENARIOS:
-        for h in H_MAX:
-            p = grid[(m, h)]["paired"]
-            name = f"M = {'1₁₂' if m == '1_12' else 'P'}, h_max = {h:g}"
-            if p["only_47_left"] > p["only_46_left"]:
-                better.append(f"{name} ({p['only_47_left']} draws against {p['only_46_left']})")
-            elif p["only_46_left"] > p["only_47_left"]:
-                worse.append(f"{name} ({p['only_46_left']} draws against {p['only_47_left']})")
+def lowest_clean(grid: dict, m: str, law: str):
+    """The smallest h_max of H_MAX down to which law never left C on any draw (M = m), or None."""
+    best = None
+    for h in H_MAX:
+        if grid[(m, h)][law]["left"]:
+            break
+        best = h
+    return best
+
+
+def _m_name(m):
+    return "1₁₂" if m == "1_12" else "P"
+
+
+def conclusion(grid: dict, rates: dict, h_star: float, hover: dict) -> list[str]:
+    """The plain conclusion, computed from the numbers: down to which h_max each law stays inside C,
+    the draws where (46) kept h > 0 and (47) did not (and the reverse), the tracking cost, sampling,
+    and the hover's drift."""
     out = []
-    if better:
-        out.append("- (46) kept h > 0 on draws where (47) left the constraint set more often than the reverse in: "
-                   + "; ".join(better) + ".")
-    else:
-        out.append("- In no cell did (46) keep h > 0 on more draws than (47): wherever one law left the "
-                   "constraint set and the other did not, it was not (47) alone more often.")
-    if worse:
-        out.append("- (46) left the constraint set on draws where (47) stayed inside, more often than the reverse, in: "
-                   + "; ".join(worse) + ".")
-    dp = [grid[(m, h)]["paired"]["dpos"]["p50"] for m in SCENARIOS for h in H_MAX
-          if grid[(m, h)]["paired"]["dpos"]["p50"] is not None]
-    if dp:
-        out.append(f"- Where both completed, the median paired difference (46) − (47) of ‖r − r_ref‖∞ "
-                   f"ranges over the cells from {min(dp):+.3f} to {max(dp):+.3f} m: the barrier changes "
-                   f"tracking by millimetres, not the paper's 0.20 m.")
+    for m in SCENARIOS:
+        low = {law: lowest_clean(grid, m, law) for law in LAWS}
+        text = ", ".join(f"{LAW_LABEL[law]} down to h_max = {_f(low[law], 'g')}" if low[law] is not None
+                         else f"{LAW_LABEL[law]} at no h_max" for law in LAWS)
+        only46 = sum(grid[(m, h)]["paired"]["only_47_left"] for h in H_MAX)
+        only47 = sum(grid[(m, h)]["paired"]["only_46_left"] for h in H_MAX)
+        out.append(f"- **M = {_m_name(m)}**: every draw stayed inside C with {text}. Over the grid, (46) kept "
+                   f"h > 0 on {only46} draw(s) where (47) did not, and (47) on {only47} where (46) did not.")
+    better = [f"M = {_m_name(m)}, h_max = {h:g}" for m in SCENARIOS for h in H_MAX
+              if grid[(m, h)]["paired"]["only_47_left"] > grid[(m, h)]["paired"]["only_46_left"]]
+    out.append("- Where the barrier of (46) keeps h > 0 while (47) does not: "
+               + ("; ".join(better) if better else "nowhere in this grid") + ".")
+    for m in SCENARIOS:
+        dp = [grid[(m, h)]["paired"]["dpos"]["p50"] for h in H_MAX if grid[(m, h)]["paired"]["dpos"]["p50"] is not None]
+        dt = [grid[(m, h)]["paired"]["dpitch"]["p50"] for h in H_MAX
+              if grid[(m, h)]["paired"]["dpitch"]["p50"] is not None]
+        if dp:
+            out.append(f"- Cost in tracking, M = {_m_name(m)}, draws both laws completed: the median paired "
+                       f"(46) − (47) of ‖r − r_ref‖∞ is {min(dp):+.3f} to {max(dp):+.3f} m over the cells, of "
+                       f"‖θ‖∞ {min(dt):+.2f} to {max(dt):+.2f}° (the paper: −0.20 m and −2.91°).")
+    left = {r: rates[r]["crmrac"]["left"] for r in RATES_HZ}
+    n = rates[RATES_HZ[0]]["crmrac"]["n"]
+    out.append(f"- Sampling, at h_max = {h_star:g} with M = 1₁₂: (46) left C on "
+               + ", ".join(f"{left[r]} of {n} draws at {r:g} Hz" for r in RATES_HZ)
+               + "; the nominal flight's departure at smaller h_max persists at 1000 Hz (D-30).")
+    e, c = hover["emod"]["dtheta"], hover["crmrac"]["dtheta"]
+    edge = math.sqrt(H_MAX[0])                   # ||dTheta|| that alone exhausts the paper's h_max
+    reach = (f"at that rate ‖ΔΘ‖ would need about {(edge - e['last']) / e['slope_per_100s'] * 100:.3g} s more to "
+             f"reach √h_max = {edge:.1f}" if e["slope_per_100s"] > 0 else "it does not grow")
+    out.append(f"- {HOVER_S:g} s of hover: ‖ΔΘ‖ of (47) goes from {e['first']:.3f} (first 30 s) to {e['last']:.3f} "
+               f"(last 30 s), slope {e['slope_per_100s']:+.1e} per 100 s ({reach}); (46) from {c['first']:.3f} "
+               f"to {c['last']:.3f}.")
     return out
 
 
@@ -501,6 +526,8 @@ def write_page(path: Path, fig_dir: Path, n: int, grid: dict, rates: dict, h_sta
             _save(_hmin_figure(grid), fig_dir / "h_min.png"),
             _save(_hover_figure(hover), fig_dir / "hover.png")]
     rel = lambda p: os.path.relpath(p, path.parent)   # noqa: E731
+    cells = list(grid.values()) + list(rates.values())
+    flights, flight_s = sum(c["flights"] for c in cells), sum(c["flight_s"] for c in cells)
     L = ["# The barrier study: (46) against (47) near the constraint set",
          "",
          "Written by `make barrier-study` (`python -m tiltmrac.runtime.campaign.barrier_study`, "
@@ -516,7 +543,11 @@ def write_page(path: Path, fig_dir: Path, n: int, grid: dict, rates: dict, h_sta
          f"{mech['(46), M = 1_12']['margin']:+.2f}); M = P flies `scenarios/paper_cart_theorem.toml` (M = P of (40), "
          f"largest eigenvalue {mech['(46), M = P']['margin']:+.2f}). A run *left C* when h ≤ 0 at some logged "
          "sample (a crash through h ≤ 0 included, D-27); intervals are Wilson 95 %. "
-         f"The whole study took {wall / 60:.1f} min here ({os.cpu_count()} cores, shared).",
+         f"The {flights} campaign flights took {flight_s / 60:.1f} min of computing in all (the sum of "
+         f"their own wall_s, here, on {os.cpu_count()} cores shared with other work), about "
+         f"{flight_s / 60 / (os.cpu_count() or 1):.1f} min of wall time on one worker per core; the run "
+         f"that wrote this page took {wall / 60:.1f} min (a rerun flies only the campaign runs not yet in "
+         "`runs/barrier-study/`).",
          "",
          "## Leaving the constraint set and crashing, per cell",
          "",
@@ -545,7 +576,7 @@ def write_page(path: Path, fig_dir: Path, n: int, grid: dict, rates: dict, h_sta
          *[f"| {r:g} | {LAW_LABEL[law]} | {_share_text(s['left'], s['n'], s['left_ci'])} | "
            f"{_share_text(s['crashed'], s['n'], s['crashed_ci'])} | {_f(s['h_min']['p5'])} / "
            f"{_f(s['h_min']['p50'])} / {_f(s['h_min']['p95'])} |"
-           for r in RATES_HZ for law, s in rates[r].items() if law != "paired"],
+           for r in RATES_HZ for law, s in rates[r].items() if law in LAWS],
          "",
          f"## A {HOVER_S:g} s hover: does (47) drift?",
          "",
@@ -586,7 +617,7 @@ def write_page(path: Path, fig_dir: Path, n: int, grid: dict, rates: dict, h_sta
          "",
          "## Conclusion",
          "",
-         *conclusion(grid),
+         *conclusion(grid, rates, h_star, hover),
          "",
     ]
     path.write_text("\n".join(L))
