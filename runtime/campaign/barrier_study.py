@@ -66,9 +66,10 @@ RATES_HZ = (150.0, 300.0, 1000.0)
 RATE_PLANT_HZ = 3000.0
 #: The long hover: its length (s) and the h_max of the mechanism study.
 HOVER_S = 300.0
-#: Draws per cell of `make barrier-study`: 15 cells of 2-3 laws, some 24 s of flight computing per
-#: draw (a 1000 Hz flight costs about 2.5 of a 150 Hz one), so 20 draws take about 4 min on 2 idle
-#: cores (measured in docs/barrier-study.md under the load of the day).
+#: Draws per cell of `make barrier-study`: 15 cells of 2-3 laws, 42 flights per draw (a 1000 Hz one
+#: costs about 2.5 of a 150 Hz one). At about 0.5 s per 150 Hz flight on a quiet core, 20 draws are
+#: some 5 min on 2 cores; docs/barrier-study.md records what its run took (66 min of flight computing
+#: for the 840 flights on the day it was written, on 2 cores loaded about sixfold by other work).
 N_DEFAULT = 20
 MECHANISM_H_MAX = 3.0
 
@@ -531,7 +532,7 @@ def write_page(path: Path, fig_dir: Path, n: int, grid: dict, rates: dict, h_sta
     L = ["# The barrier study: (46) against (47) near the constraint set",
          "",
          "Written by `make barrier-study` (`python -m tiltmrac.runtime.campaign.barrier_study`, "
-         "runtime/campaign/barrier_study.py); do not edit by hand. Decisions D-29 to D-33 "
+         "runtime/campaign/barrier_study.py); do not edit by hand. Decisions D-29 to D-34 "
          "(docs/decisions.md) say why each setting is what it is.",
          "",
          f"Every cell below is a `tiltmrac campaign` of the same {n} draws (seed {SEED}) of",
