@@ -214,6 +214,9 @@ void bind_sim(py::module_& m) {
   py::list names;
   for (const std::string& n : column_names()) names.append(py::str(n));
   m.attr("Flight").attr("COLUMNS") = py::tuple(names);
+  // the simulator's fixed limits, checked by the scenario loader (runtime/sim/scenario.py)
+  m.attr("Flight").attr("MAX_STEPS") = py::int_(TR_SIM_MAX_STEPS);
+  m.attr("Flight").attr("MAX_DELAY_PERIODS") = py::int_(TR_SIM_MAX_DELAY_PERIODS);
 }
 
 }  // namespace tr

@@ -361,7 +361,7 @@ static const char* check_config(const tr_sim_config* c) {
   if (!(c->rope_length > 0.0) || !(c->rope_k > 0.0) || !(c->rope_c >= 0.0)) return "rope constants out of range";
   if (!(c->cart_mass > 0.0) || !(c->c_rr >= 0.0)) return "cart constants out of range";
   if (!(c->mocap_period > 0.0) || !(c->delay >= 0.0)) return "sensor timing out of range";
-  if ((c->delay / c->mocap_period) + 3.0 > (double)TR_SIM_MOCAP_RING) return "delay_s too long for the mocap buffer";
+  if (c->delay / c->mocap_period > (double)TR_SIM_MAX_DELAY_PERIODS) return "delay_s too long for the mocap buffer";
   if (c->substeps < 1) return "substeps must be >= 1";
   return 0;
 }

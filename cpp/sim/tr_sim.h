@@ -85,7 +85,12 @@ enum {
   TR_SIM_C_TENSION = 61, TR_SIM_C_CART = 62, TR_SIM_C_STATUS = 64, TR_SIM_NCOL = 65
 };
 
-#define TR_SIM_MOCAP_RING 64    /* mocap samples kept for the delay (delay / period + 2 <= this) */
+#define TR_SIM_MOCAP_RING 64    /* mocap samples kept for the delay */
+/* The longest mocap delay, in mocap periods, the ring holds: the delayed sample, the one
+   after it for the interpolation and the newest need 3 slots beyond delay / period. */
+#define TR_SIM_MAX_DELAY_PERIODS (TR_SIM_MOCAP_RING - 3)
+/* Control steps one run may hold: the step counter and the reference length are int32. */
+#define TR_SIM_MAX_STEPS INT32_MAX
 
 typedef struct {
   tr_sim_config cfg;

@@ -224,11 +224,7 @@ def load(path, overrides=()) -> Scenario:
     OSError (FileNotFoundError, ...) if the file cannot be read.
     """
     source = os.fspath(path)
-    with open(source, "rb") as f:
-        try:
-            raw = tomllib.load(f)
-        except tomllib.TOMLDecodeError as err:
-            raise ScenarioError(None, f"not valid TOML: {err}", source) from None
+    raw = read_toml(source, ScenarioError)
     overrides = tuple(overrides)
     dotted = {}
     for text in overrides:
@@ -243,6 +239,25 @@ def load(path, overrides=()) -> Scenario:
         if text is None:
             raise
         raise ScenarioError(err.key, err.reason, f"{source} (--set {text})") from None
+
+
+def read_toml(source, error):
+    """The TOML table of the file at source; error(None, reason, source) for text that is not TOML.
+
+    Binary garbage, text that is not UTF-8 and TOML syntax errors are all answered
+    with one reason naming the file (tomllib would raise UnicodeDecodeError for
+    the first two). OSError (a missing file, a directory) propagates.
+    """
+    with open(source, "rb") as f:
+        data = f.read()
+    try:
+        return tomllib.loads(data.decode("utf-8"))
+    except UnicodeDecodeError as err:
+        raise error(None, f"not a TOML file: byte {err.start} is not UTF-8 text", source) from None
+    except tomllib.TOMLDecodeError as err:
+        raise error(None, f"not valid TOML: {err}", source) from None
+    except RecursionError:
+        raise error(None, "not valid TOML: nested too deeply", source) from None
 
 
 def parse_override(text: str):
@@ -297,6 +312,7 @@ def from_dict(raw: dict, *, path=None, overrides=()) -> Scenario:
     sec["reference"] = sec["reference"]["waypoints"]
     sec["controller"].update(_controller_section(raw["controller"], sec["controller"], src))
     _check_physics(sec, src)
+    _check_limits(top, sec, src)
     return Scenario(name=top["name"], duration_s=top["duration_s"], seed=top["seed"],
                     path=None if path is None else os.fspath(path), overrides=tuple(overrides),
                     vehicle=sec["vehicle"], motors=sec["motors"], servos=sec["servos"],
@@ -638,3 +654,56 @@ def _check_attitudes(sec, src):
     if abs(th0) >= theta_max:
         raise ScenarioError("initial.q", f"the pitch q[4] = {th0:.4g} rad must be below "
                                          f"controller.theta_max = {theta_max:.4g}", src)
+
+
+# ------------------------------------------------------------------ the simulator's limits
+
+#: The largest seed kept exactly: the simulator holds it as a double before its uint64 (2^53).
+MAX_SEED = 2 ** 53
+
+
+def simulator_limits() -> dict:
+    """The C simulator's fixed limits (cpp/sim/tr_sim.h, through tiltmrac.kernels.Flight).
+
+    max_steps: control steps one run may hold (its step counter and reference
+    length are int32). max_delay_periods: the mocap delay, in mocap periods, that
+    its ring buffer holds. log_bytes_per_step: bytes of one log row (float64 columns).
+    """
+    from tiltmrac import kernels                     # compiled module: imported only when a scenario loads
+
+    flight = kernels.Flight
+    return {"max_steps": int(flight.MAX_STEPS), "max_delay_periods": float(flight.MAX_DELAY_PERIODS),
+            "log_bytes_per_step": 8 * len(flight.COLUMNS)}
+
+
+def _physical_memory():
+    """Bytes of RAM on this machine, or None where the OS does not say."""
+    try:
+        return os.sysconf("SC_PAGE_SIZE") * os.sysconf("SC_PHYS_PAGES")
+    except (ValueError, OSError, AttributeError):
+        return None
+
+
+def _check_limits(top, sec, src):
+    """What the simulator can fly: the number of steps, the log in memory, the mocap delay buffer, the seed."""
+    lim = simulator_limits()
+    rate = sec["controller"]["rate_hz"]
+    steps = top["duration_s"] * rate                      # a float: 1e308 s stays representable
+    if not steps <= lim["max_steps"]:
+        raise ScenarioError("duration_s", f"{top['duration_s']:g} s is {steps:.3g} control steps at "
+                                          f"controller.rate_hz = {rate:g} Hz; the simulator counts at most "
+                                          f"{lim['max_steps']} (int32), i.e. {lim['max_steps'] / rate:.4g} s", src)
+    need, have = steps * lim["log_bytes_per_step"], _physical_memory()
+    if have is not None and need > have:
+        raise ScenarioError("duration_s", f"{top['duration_s']:g} s is {steps:.3g} control steps whose log "
+                                          f"alone needs {need / 2**30:.3g} GiB ({lim['log_bytes_per_step']} B "
+                                          f"a step), more than this machine's {have / 2**30:.3g} GiB of memory", src)
+    period = 1.0 / sec["sensors"]["mocap_rate_hz"]
+    delay, most = sec["sensors"]["delay_s"], lim["max_delay_periods"] * period
+    if delay / period > lim["max_delay_periods"]:       # the C test, cpp/sim/tr_sim.c check_config
+        raise ScenarioError("sensors.delay_s", f"{delay:g} s exceeds the simulator's mocap delay buffer: "
+                                               f"{lim['max_delay_periods']:g} samples at sensors.mocap_rate_hz = "
+                                               f"{1.0 / period:g} Hz, i.e. at most {most:.4g} s", src)
+    if top["seed"] > MAX_SEED:
+        raise ScenarioError("seed", f"must be <= 2^53 = {MAX_SEED} (the simulator keeps it as a double), "
+                                    f"got {top['seed']}", src)
