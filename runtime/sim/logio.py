@@ -7,20 +7,36 @@ flight's mode, loop period, link ages, ...; metrics and the report ignore them).
 ``write_run`` writes a simulated run's directory, ``write_flight_run`` one without
 a Scenario (a real flight, runtime/flight/flightlog.py); ``read_run`` reads either
 back; the Parquet round trip is exact (bit for bit, NaN included), extras too.
+
+A run directory is never overwritten by accident: ``check_out_dir`` refuses an
+existing non-empty directory (or a file, or the empty path) unless forced, and
+``staged_dir`` writes into a temporary sibling that replaces DIR in one rename once
+everything is written, so a command that fails leaves the file system as it was.
+``read_run`` checks what it reads and raises ``RunDirError`` naming the file.
 """
 from __future__ import annotations
 
+import contextlib
 import json
 import math
 import os
+import shutil
+import tempfile
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import NamedTuple
 
 import numpy as np
 
-__all__ = ["COLUMNS", "FlightLog", "RunPaths", "zeros_columns", "write_run", "write_flight_run",
-           "read_run"]
+__all__ = ["COLUMNS", "FlightLog", "RunPaths", "RunDirError", "zeros_columns", "write_run", "write_flight_run",
+           "read_run", "check_out_dir", "staged_dir", "claim_out_dir"]
+
+
+class RunDirError(ValueError):
+    """A run directory that cannot be written (it holds files) or read (a file missing, empty or corrupt).
+
+    The message names the directory or file and the problem, in one line.
+    """
 
 
 def _axes(prefix, names):
@@ -179,28 +195,193 @@ def read_run(run_dir):
     """Read a run directory written by ``write_run`` or ``write_flight_run``: (FlightLog, metrics dict).
 
     Columns of log.parquet beyond COLUMNS come back in ``FlightLog.extra``, in
-    file order. Raises FileNotFoundError for a missing file, ValueError when
-    log.parquet and run.json disagree (law, scenario, steps, extra columns).
+    file order. Raises RunDirError naming the file: a missing, empty, truncated or
+    corrupt log.parquet, run.json or metrics.json, a run.json without its keys,
+    log.parquet and run.json that disagree (law, scenario, steps, extra columns).
     """
+    d = Path(run_dir)
+    table = _read_parquet(d / "log.parquet")
+    run = _read_json_object(d / "run.json")
+    metrics = _read_json_object(d / "metrics.json")
+    _check_run_record(d / "run.json", run)
+    try:
+        columns = {name: table.column(name).to_numpy() for name in table.column_names if name in COLUMNS}
+        extra = {name: table.column(name).to_numpy() for name in table.column_names if name not in COLUMNS}
+    except Exception as err:            # pyarrow: a column it cannot convert
+        raise RunDirError(f"{d / 'log.parquet'}: unreadable column ({_first_line(err)})") from None
+    if list(extra) != run.get("extra_columns", list(extra)):
+        raise RunDirError(f"{d}: log.parquet has extra columns {list(extra)}, run.json {run['extra_columns']}")
+    meta = table.schema.metadata or {}
+    got = (meta.get(_META_LAW, b"").decode(errors="replace"), meta.get(_META_SCENARIO, b"").decode(errors="replace"))
+    if got != (run["law"], run["scenario"]):
+        raise RunDirError(f"{d}: log.parquet is of {got}, run.json of {(run['law'], run['scenario'])}")
+    try:
+        log = FlightLog(columns=columns, law=run["law"], scenario=run["scenario"], completed=run["completed"],
+                        failure=run["failure"], wall_s=run["wall_s"], meta=run.get("meta") or {}, extra=extra)
+    except ValueError as err:
+        raise RunDirError(f"{d / 'log.parquet'}: {_first_line(err)}") from None
+    if log.steps != run["steps"]:
+        raise RunDirError(f"{d}: log.parquet has {log.steps} rows, run.json says {run['steps']}")
+    return log, metrics
+
+
+#: run.json keys read_run needs -> the JSON types they may have (None: null allowed).
+_RUN_KEYS = {"scenario": (str,), "law": (str,), "steps": (int,), "completed": (bool,),
+             "failure": (str, type(None)), "wall_s": (int, float, type(None))}
+
+
+def _check_run_record(path, run):
+    for key, types in _RUN_KEYS.items():
+        if key not in run:
+            raise RunDirError(f"{path}: missing key {key!r}")
+        value = run[key]
+        if not isinstance(value, types) or (isinstance(value, bool) and bool not in types):
+            names = " or ".join("null" if t is type(None) else t.__name__ for t in types)
+            raise RunDirError(f"{path}: {key!r} must be {names}, got {value!r:.60}")
+    if run["steps"] < 0:
+        raise RunDirError(f"{path}: 'steps' must be >= 0, got {run['steps']}")
+    if run["completed"] and run["failure"] is not None:
+        raise RunDirError(f"{path}: 'failure' must be null in a completed run, got {run['failure']!r:.60}")
+    for key, kind in (("meta", dict), ("extra_columns", list)):
+        if key in run and not isinstance(run[key], kind):
+            raise RunDirError(f"{path}: {key!r} must be a JSON {'object' if kind is dict else 'array'}")
+
+
+def _read_parquet(path):
+    import pyarrow as pa
     import pyarrow.parquet as pq
 
-    d = Path(run_dir)
-    table = pq.read_table(d / "log.parquet")
-    run = json.loads((d / "run.json").read_text())
-    metrics = json.loads((d / "metrics.json").read_text())
-    columns = {name: table.column(name).to_numpy() for name in table.column_names if name in COLUMNS}
-    extra = {name: table.column(name).to_numpy() for name in table.column_names if name not in COLUMNS}
-    if list(extra) != run.get("extra_columns", list(extra)):
-        raise ValueError(f"{d}: log.parquet has extra columns {list(extra)}, run.json {run['extra_columns']}")
-    meta = table.schema.metadata or {}
-    got = (meta.get(_META_LAW, b"").decode(), meta.get(_META_SCENARIO, b"").decode())
-    if got != (run["law"], run["scenario"]):
-        raise ValueError(f"{d}: log.parquet is of {got}, run.json of {(run['law'], run['scenario'])}")
-    log = FlightLog(columns=columns, law=run["law"], scenario=run["scenario"], completed=run["completed"],
-                    failure=run["failure"], wall_s=run["wall_s"], meta=run.get("meta", {}), extra=extra)
-    if log.steps != run["steps"]:
-        raise ValueError(f"{d}: log.parquet has {log.steps} rows, run.json says {run['steps']}")
-    return log, metrics
+    if not path.is_file():
+        raise _missing(path)
+    try:
+        return pq.read_table(path)
+    except (pa.ArrowException, OSError, ValueError) as err:
+        raise RunDirError(f"{path}: not a readable Parquet file ({_first_line(err)})") from None
+
+
+def _read_json_object(path):
+    """A JSON object from path; RunDirError naming the file for a missing, empty, non-UTF-8 or bad file."""
+    try:
+        text = path.read_text(encoding="utf-8")
+    except FileNotFoundError:
+        raise _missing(path) from None
+    except UnicodeDecodeError:
+        raise RunDirError(f"{path}: not UTF-8 text (a JSON file was expected)") from None
+    except OSError as err:
+        raise RunDirError(f"{path}: cannot read ({err.strerror or err})") from None
+    if not text.strip():
+        raise RunDirError(f"{path}: empty (a JSON object was expected)")
+    try:
+        obj = json.loads(text)
+    except (json.JSONDecodeError, RecursionError) as err:
+        raise RunDirError(f"{path}: not valid JSON ({_first_line(err)})") from None
+    if not isinstance(obj, dict):
+        raise RunDirError(f"{path}: must hold a JSON object, got {type(obj).__name__}")
+    return obj
+
+
+def _missing(path):
+    return FileNotFoundError(2, "No such file (not a run directory)", os.fspath(path))
+
+
+def _first_line(err):
+    text = " ".join(str(err).split())
+    return text if len(text) <= 200 else text[:197] + "..."
+
+
+# ------------------------------------------------------------------ output directories
+
+def check_out_dir(out, *, force: bool = False, what: str = "--out") -> Path:
+    """The output directory ``out`` as a Path if a command may write it; else RunDirError.
+
+    Refused: the empty path (it would mean the current directory), a path that is
+    a file, an existing directory that holds anything, unless ``force`` (then it
+    is replaced as a whole once the new one is complete). A missing or empty
+    directory is fine. Nothing is created here.
+    """
+    text = os.fspath(out)
+    if not str(text).strip():
+        raise RunDirError(f"{what} '': empty path (name a directory; '.' would write into the current one)")
+    path = Path(text)
+    if path.exists() or path.is_symlink():
+        if not path.is_dir():
+            raise RunDirError(f"{what} {path}: exists and is not a directory")
+        if not force and any(path.iterdir()):
+            raise RunDirError(f"{what} {path}: exists and is not empty; choose a new directory or pass --force "
+                              "to replace it")
+    return path
+
+
+@contextlib.contextmanager
+def staged_dir(out, *, force: bool = False, what: str = "--out"):
+    """Yield a new temporary sibling directory of ``out``; when the block ends normally it becomes ``out``.
+
+    ``out`` is checked first (check_out_dir) and again before the swap. An existing
+    empty ``out`` is replaced by the rename; with ``force`` a non-empty one is moved
+    aside, the new one renamed in, then the old one deleted. If the block raises,
+    the temporary directory and any parent created for it are removed, so the file
+    system is as it was.
+    """
+    final = check_out_dir(out, force=force, what=what)
+    created = _make_parents(final.parent)
+    tmp = Path(tempfile.mkdtemp(prefix=f".{final.name}.", suffix=".partial", dir=final.parent))
+    tmp.chmod(0o777 & ~_umask())                  # mkdtemp's 0700 would outlive the rename
+    try:
+        yield tmp
+        _swap_in(tmp, check_out_dir(final, force=force, what=what))
+    except BaseException:
+        shutil.rmtree(tmp, ignore_errors=True)
+        for d in created:
+            with contextlib.suppress(OSError):
+                d.rmdir()
+        raise
+
+
+def claim_out_dir(out, *, force: bool = False, what: str = "--out") -> Path:
+    """Create ``out`` for a command that writes into it as it goes (a real flight's log).
+
+    Checked as by check_out_dir; with ``force`` an existing ``out`` is deleted first.
+    Call it only when the command is about to write (the flight starts).
+    """
+    final = check_out_dir(out, force=force, what=what)
+    if force and final.is_dir():
+        _remove_dir(final)
+    final.mkdir(parents=True, exist_ok=True)
+    return final
+
+
+def _umask() -> int:
+    mask = os.umask(0o022)
+    os.umask(mask)
+    return mask
+
+
+def _make_parents(parent: Path) -> list:
+    """mkdir -p parent; return the directories created, deepest first."""
+    missing = []
+    p = parent.absolute()
+    while not p.exists():
+        missing.append(p)
+        p = p.parent
+    parent.mkdir(parents=True, exist_ok=True)
+    return missing
+
+
+def _swap_in(tmp: Path, final: Path) -> None:
+    if final.is_dir() and any(final.iterdir()):
+        old = Path(tempfile.mkdtemp(prefix=f".{final.name}.", suffix=".old", dir=final.parent))
+        os.replace(final, old / final.name)
+        os.replace(tmp, final)
+        shutil.rmtree(old)
+    else:
+        os.replace(tmp, final)          # rename(2) replaces an empty directory
+
+
+def _remove_dir(path: Path) -> None:
+    if path.is_symlink():
+        path.unlink()
+    else:
+        shutil.rmtree(path)
 
 
 def _write_parquet(path, log):

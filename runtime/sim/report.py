@@ -147,16 +147,21 @@ def _compute_metrics(log, t_max: float) -> dict:
 
 
 def load_run(d) -> Run:
-    """Read one run directory; errors name the directory and what is missing."""
+    """Read one run directory; errors (logio.RunDirError, FileNotFoundError) name the file and the problem."""
+    from .logio import RunDirError
+
     d = Path(d)
     if not (d / "log.parquet").is_file():
         raise FileNotFoundError(f"{d}: no log.parquet (not a run directory of `tiltmrac simulate`)")
     log, metrics = _read_run(d)
     if log.law not in LAW_STYLE:
-        raise ValueError(f"{d}: unknown law {log.law!r} (expected one of {', '.join(LAW_ORDER)})")
+        raise RunDirError(f"{d}: unknown law {log.law!r} (expected one of {', '.join(LAW_ORDER)})")
     missing = [c for c in REQUIRED_COLUMNS if c not in log.columns]
     if missing:
-        raise ValueError(f"{d}: log.parquet lacks column(s) {', '.join(missing)}")
+        raise RunDirError(f"{d}: log.parquet lacks column(s) {', '.join(missing)}")
+    if log.steps == 0:
+        raise RunDirError(f"{d}: log.parquet has no rows: nothing to draw")
+    _check_metrics(d / "metrics.json", metrics)
     run = Run(d, log, dict(metrics or {}))
     absent = [k for k in PAPER_TABLE_I if k not in run.metrics]
     if absent:  # metrics.json older or partial: recompute from the log
@@ -164,16 +169,34 @@ def load_run(d) -> Run:
     return run
 
 
+#: metrics.json keys the report reads besides Table I's: each a number or null.
+_FACT_KEYS = ("t_taut_s", "h_min", "h_first_violation_s")
+
+
+def _check_metrics(path, metrics: dict) -> None:
+    """Every value the report reads from metrics.json is a finite number or null (RunDirError otherwise)."""
+    from .logio import RunDirError
+
+    for key in (*PAPER_TABLE_I, *_FACT_KEYS):
+        value = metrics.get(key)
+        if value is None:
+            continue
+        if isinstance(value, bool) or not isinstance(value, (int, float)) or not math.isfinite(value):
+            raise RunDirError(f"{path}: {key!r} must be a number or null, got {value!r:.60}")
+
+
 def load_runs(dirs) -> list[Run]:
     """Read every directory, one run per law, in LAW_ORDER."""
+    from .logio import RunDirError
+
     if not dirs:
-        raise ValueError("make_report needs at least one run directory")
+        raise RunDirError("make_report needs at least one run directory")
     seen: dict[str, Path] = {}
     runs = []
     for d in dirs:
         run = load_run(d)
         if run.law in seen:
-            raise ValueError(f"two runs of law {run.law!r}: {seen[run.law]} and {run.dir}")
+            raise RunDirError(f"two runs of law {run.law!r}: {seen[run.law]} and {run.dir}")
         seen[run.law] = run.dir
         runs.append(run)
     return sorted(runs, key=lambda r: LAW_ORDER.index(r.law))
@@ -184,19 +207,24 @@ def t_max(run: Run) -> float:
 
     thrust_ratio_Linf = max ‖T_cmd‖ / ‖T_max 1₄‖ = max ‖T_cmd‖ / (2 T_max).
     """
+    from .logio import RunDirError
+
     meta = getattr(run.log, "meta", None) or {}
     ratio = run.metrics.get("thrust_ratio_Linf")
     peak = np.nanmax(run.norm([f"T_cmd_{i}" for i in range(1, 5)])) if run.col("t").size else np.nan
     from_metrics = float(peak / (2.0 * ratio)) if ratio is not None and ratio > 0 else None
     if meta.get("T_max") is not None:
-        value = float(meta["T_max"])
+        value = meta["T_max"]
+        if isinstance(value, bool) or not isinstance(value, (int, float)) or not 0 < value < math.inf:
+            raise RunDirError(f"{run.dir / 'run.json'}: meta 'T_max' must be a number > 0 (N), got {value!r:.60}")
+        value = float(value)
         if from_metrics is not None and not math.isclose(value, from_metrics, rel_tol=1e-6):
             # Fig. 8 would then disagree with Table I's thrust rows
             warnings.warn(f"{run.dir}: meta T_max = {value:g} N but the metrics' thrust ratio implies "
                           f"{from_metrics:g} N", stacklevel=2)
         return value
     if from_metrics is None:
-        raise ValueError(f"{run.dir}: no T_max in the log's meta and no thrust_ratio_Linf to recover it")
+        raise RunDirError(f"{run.dir}: no T_max in the log's meta and no thrust_ratio_Linf to recover it")
     return from_metrics
 
 
