@@ -16,11 +16,17 @@
     [failsafe]   land_rate_m_s, ground_z_m, h_violation_s, controller_errors
 
 ``--set section.key=value`` overrides a key (a TOML value), as for scenarios.
+Everything is checked at load, before a link opens: types, finite numbers, ranges,
+the link urls (runtime/flight/mavlink_link.py's parse_url: scheme, host, port, loopback
+unless allow_remote), the MAVLink ids, and the signing key file (load_signing_key: it
+exists, holds 32 bytes, is private); every error names the file and the dotted key.
 Nothing here imports sympy or casadi.
 """
 from __future__ import annotations
 
 import copy
+import ipaddress
+import math
 import os
 import tomllib
 
@@ -47,19 +53,18 @@ class FlyConfigError(ValueError):
 
 def load_fly_config(path, overrides=()) -> dict:
     """Read, override and validate a fly configuration; returns {section: {key: value}} ('' = top level)."""
-    with open(path, "rb") as f:
-        try:
-            raw = tomllib.load(f)
-        except tomllib.TOMLDecodeError as err:
-            raise FlyConfigError(f"{path}: not valid TOML: {err}") from None
-    raw = copy.deepcopy(raw)
+    from ..sim.scenario import read_toml
+
+    src = os.fspath(path)
+    raw = copy.deepcopy(read_toml(src, lambda _key, reason, where: FlyConfigError(f"{where}: {reason}")))
     for text in overrides:
         _override(raw, text)
-    cfg = _validate(raw, os.fspath(path))
+    cfg = _validate(raw, src)
     base = os.path.dirname(os.path.abspath(path))
     cfg[""]["mission"] = _relative(cfg[""]["mission"], base)
     if cfg["security"]["signing_key"]:
         cfg["security"]["signing_key"] = _relative(cfg["security"]["signing_key"], base)
+    _check_links(cfg, src)
     return cfg
 
 
@@ -73,11 +78,20 @@ def _override(raw, text):
         raise FlyConfigError(f"--set {text!r}: expected section.key=value")
     dotted, value = text.split("=", 1)
     section, _, key = dotted.strip().rpartition(".")
+    if section and section not in SCHEMA:
+        raise FlyConfigError(f"--set {text!r}: unknown section {section!r} (known: "
+                             f"{', '.join(s for s in SCHEMA if s)})")
+    if key not in SCHEMA[section]:
+        raise FlyConfigError(f"--set {text!r}: unknown key {_dotted(section, key)!r} (known: "
+                             f"{', '.join(sorted(SCHEMA[section]))})")
     try:
         parsed = tomllib.loads(f"v = {value}")["v"]
     except tomllib.TOMLDecodeError:
         parsed = value                                   # a bare word: the shell ate the quotes
-    (raw.setdefault(section, {}) if section else raw)[key] = parsed
+    table = raw.setdefault(section, {}) if section else raw
+    if not isinstance(table, dict):
+        raise FlyConfigError(f"--set {text!r}: [{section}] of the file is not a table")
+    table[key] = parsed
 
 
 def _validate(raw, src) -> dict:
@@ -105,7 +119,9 @@ def _typed(name, value, kind, src):
     if kind is float and isinstance(value, int) and not isinstance(value, bool):
         value = float(value)
     if not isinstance(value, kind) or (kind is int and isinstance(value, bool)):
-        raise FlyConfigError(f"{src}: {name!r} must be {kind.__name__}, got {value!r}")
+        raise FlyConfigError(f"{src}: {name!r} must be {kind.__name__}, got {value!r:.60}")
+    if kind is float and not math.isfinite(value):
+        raise FlyConfigError(f"{src}: {name!r} must be finite, got {value!r}")
     return value
 
 
@@ -140,3 +156,56 @@ def _check_values(c, src):
     f = c["failsafe"]
     if not f["land_rate_m_s"] > 0:
         bad("failsafe.land_rate_m_s", "must be > 0")
+    _check_ranges(c, bad)
+
+
+#: Integer keys -> inclusive (lo, hi): MAVLink ids are one byte (system 0 is the broadcast
+#: address, so no end may take it), Dynamixel ids 0..253 (254 is the broadcast id), AX-12A
+#: goal ticks 0..1023; counts at least 1 (0 would fail on the first cycle or never read).
+INT_RANGES = {
+    "autopilot.system_id": (1, 255), "autopilot.component_id": (0, 255),
+    "autopilot.target_system": (1, 255), "autopilot.target_component": (0, 255),
+    "mocap.source_system": (1, 255), "mocap.source_component": (0, 255),
+    "servos.baud": (1, 10_000_000), "servos.read_every": (1, 1_000_000),
+    "servos.max_comm_failures": (1, 1_000_000), "failsafe.controller_errors": (1, 1_000_000),
+}
+SERVO_ID_RANGE, SERVO_TICK_RANGE = (0, 253), (0, 1023)
+
+
+def _check_ranges(c, bad):
+    for dotted, (lo, hi) in INT_RANGES.items():
+        section, _, key = dotted.partition(".")
+        if not lo <= c[section][key] <= hi:
+            bad(dotted, f"must be in {lo}..{hi}, got {c[section][key]}")
+    for key, (lo, hi) in (("ids", SERVO_ID_RANGE), ("zero_ticks", SERVO_TICK_RANGE)):
+        if any(not lo <= v <= hi for v in c["servos"][key]):
+            bad(f"servos.{key}", f"entries must be in {lo}..{hi}, got {c['servos'][key]}")
+    if len(set(c["servos"]["ids"])) != 4:
+        bad("servos.ids", f"must be 4 distinct ids, got {c['servos']['ids']}")
+    if not c["failsafe"]["h_violation_s"] > 0:
+        bad("failsafe.h_violation_s", "must be > 0")
+    if not c["servos"]["port"]:
+        bad("servos.port", "must name the serial port (a path)")
+
+
+def _check_links(c, src):
+    """The urls parse and stay on loopback unless allowed; signing is consistent and its key loads."""
+    from .mavlink_link import load_signing_key, parse_url
+
+    sec = c["security"]
+    for section in ("autopilot", "mocap"):
+        try:
+            ep = parse_url(c[section]["url"])
+        except ValueError as err:
+            raise FlyConfigError(f"{src}: '{section}.url': {err}") from None
+        if not ipaddress.ip_address(ep.host).is_loopback and not sec["allow_remote"]:
+            raise FlyConfigError(f"{src}: '{section}.url' {c[section]['url']!r} is not a loopback address; "
+                                 "set security.allow_remote = true to use a network interface")
+    if sec["require_signing"] and not sec["signing_key"]:
+        raise FlyConfigError(f"{src}: 'security.require_signing' is true but 'security.signing_key' is empty: "
+                             "name the key file")
+    if sec["signing_key"]:
+        try:
+            load_signing_key(sec["signing_key"])
+        except ValueError as err:
+            raise FlyConfigError(f"{src}: 'security.signing_key': {err}") from None
