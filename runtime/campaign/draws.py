@@ -29,6 +29,16 @@ class DrawError(ValueError):
     """A bad --vary text: the message names it and says what is expected."""
 
 
+#: The largest magnitude a distribution may reach: the summary squares the drawn values
+#: (variances, norms) and spans them on plot axes, so beyond 1e150 its arithmetic
+#: overflows to inf; no physical key of a scenario comes near it.
+MAX_MAGNITUDE = 1e150
+
+#: A normal draw is checked out to this many sigma (numpy gives beyond 8 sigma with
+#: probability about 1e-15).
+_NORMAL_SIGMAS = 8.0
+
+
 @dataclass(frozen=True)
 class Vary:
     """One varied key: its text, the scenario key, the component index, the distribution."""
@@ -75,15 +85,29 @@ def _parse_dist(text, dist):
                 raise DrawError(f"--vary {text!r}: uniform(a, b) needs a < b")
             if call.group(1) == "normal" and not args[1] >= 0:
                 raise DrawError(f"--vary {text!r}: normal(mu, sigma) needs sigma >= 0")
+            reach = (abs(args[0]) + _NORMAL_SIGMAS * args[1] if call.group(1) == "normal"
+                     else max(abs(args[0]), abs(args[1])))
+            _check_magnitude(text, reach)
             return call.group(1), args
         values = ast.literal_eval(dist)
-        if isinstance(values, list) and values and all(isinstance(v, (int, float)) for v in values):
-            return "choice", tuple(float(v) for v in values)
+        if isinstance(values, list) and values and all(isinstance(v, (int, float)) and not isinstance(v, bool)
+                                                       for v in values):
+            out = tuple(float(v) for v in values)
+            if not all(np.isfinite(out)):
+                raise DrawError(f"--vary {text!r}: the values must be finite")
+            _check_magnitude(text, max(abs(v) for v in out))
+            return "choice", out
     except DrawError:
         raise
-    except (ValueError, SyntaxError):
+    except (ValueError, SyntaxError, TypeError, OverflowError, MemoryError, RecursionError):
         pass
     raise DrawError(f"--vary {text!r}: DIST must be uniform(a, b), normal(mu, sigma) or [v1, v2, ...]")
+
+
+def _check_magnitude(text, reach):
+    if not reach <= MAX_MAGNITUDE:
+        raise DrawError(f"--vary {text!r}: values reach {reach:.3g}; at most {MAX_MAGNITUDE:g} in magnitude "
+                        "(the summary squares them)")
 
 
 def draw(varies, seed: int, run: int) -> tuple[dict, int]:

@@ -105,13 +105,35 @@ def finished_runs(out: Path) -> set:
 def check_or_write_meta(out: Path, meta: dict) -> None:
     """Write DIR/campaign.json, or check that a rerun flies the same campaign (n may grow)."""
     path = out / "campaign.json"
-    if path.exists():
-        old = json.loads(path.read_text())
-        same = {k: old.get(k) for k in meta if k != "n"} == {k: v for k, v in meta.items() if k != "n"}
-        if not same:
-            raise CampaignError(f"{out}: holds another campaign ({path}); use a new --out")
+    old = same_campaign(out, meta)
+    if old is not None:
         meta = dict(meta, n=max(meta["n"], old.get("n", 0)))
     path.write_text(json.dumps(meta, indent=1))
+
+
+def same_campaign(out: Path, meta: dict):
+    """The campaign.json of ``out`` if it holds this campaign (all but n equal), None if ``out`` is new or empty.
+
+    Raises CampaignError for a directory that holds anything else: another campaign,
+    an unreadable campaign.json, or files without one (a run directory, a report, ...).
+    """
+    path = out / "campaign.json"
+    if not path.exists():
+        if out.exists() and (not out.is_dir() or any(out.iterdir())):
+            raise CampaignError(f"--out {out}: exists and holds no campaign (no campaign.json); choose a new "
+                                "directory or pass --force to replace it")
+        return None
+    try:
+        old = json.loads(path.read_text(encoding="utf-8"))
+    except (OSError, UnicodeDecodeError, json.JSONDecodeError) as err:
+        raise CampaignError(f"{path}: unreadable ({' '.join(str(err).split())}); pass --force to start "
+                            "the campaign anew") from None
+    if not isinstance(old, dict):
+        raise CampaignError(f"{path}: not a campaign (a JSON object expected); pass --force to start anew")
+    same = {k: old.get(k) for k in meta if k != "n"} == {k: v for k, v in meta.items() if k != "n"}
+    if not same:
+        raise CampaignError(f"{out}: holds another campaign ({path}); use a new --out, or --force to replace it")
+    return old
 
 
 def client_for(scheduler: str, workers: int | None):
@@ -129,17 +151,32 @@ def client_for(scheduler: str, workers: int | None):
 
 
 def run_campaign(scenario: str, *, n: int, laws: list, vary: list, seed: int, out, scheduler: str = "local",
-                 workers: int | None = None, base_overrides=(), progress: bool = True, print_fn=print) -> dict:
+                 workers: int | None = None, base_overrides=(), progress: bool = True, print_fn=print,
+                 force: bool = False) -> dict:
     """Fly the campaign into ``out``; returns {"flown": runs flown now, "skipped": runs already there,
-    "runs": path of runs.parquet, "summary": paths written}."""
+    "runs": path of runs.parquet, "summary": paths written, "rows": rows of runs.parquet, "errors": rows
+    whose run raised}.
+
+    ``out`` is resumed when it holds this campaign; any other non-empty directory is
+    refused (CampaignError) unless ``force``, which deletes it first.
+    """
     laws, vary_texts = list(laws), list(vary)
     _check(n, laws, vary_texts, seed, scenario, base_overrides)
+    if not str(out).strip():
+        raise CampaignError("--out '': empty path (name a directory)")
     out = Path(out)
-    (out / "parts").mkdir(parents=True, exist_ok=True)
     meta = {"scenario": str(scenario), "varied": [parse_vary(t).column for t in vary_texts],
             "dists": {parse_vary(t).column: t.split("=", 1)[1].strip() for t in vary_texts},
             "seed": int(seed), "laws": laws, "n": int(n), "base_overrides": list(base_overrides)}
-    check_or_write_meta(out, meta)
+    try:
+        same_campaign(out, meta)
+    except CampaignError:
+        if not force:
+            raise
+        _remove(out)
+    out.mkdir(parents=True, exist_ok=True)
+    check_or_write_meta(out, meta)                          # campaign.json first: DIR is a campaign from now on
+    (out / "parts").mkdir(exist_ok=True)
     done = finished_runs(out)
     todo = [k for k in range(n) if k not in done]
     t0 = time.perf_counter()
@@ -150,10 +187,23 @@ def run_campaign(scenario: str, *, n: int, laws: list, vary: list, seed: int, ou
     from .summary import write_summary
     import pyarrow.parquet as pq
 
-    written = write_summary(out, pq.read_table(runs_path), meta)
+    table = pq.read_table(runs_path)
+    written = write_summary(out, table, meta)
+    errors = sum(e is not None for e in table.column("error").to_pylist())
     print_fn(f"campaign: {len(todo)} run(s) flown in {wall:.1f} s ({len(done & set(range(n)))} already there); "
              f"{runs_path}; summary in {out / 'summary.md'}")
-    return {"flown": len(todo), "skipped": n - len(todo), "wall_s": wall, "runs": runs_path, "summary": written}
+    return {"flown": len(todo), "skipped": n - len(todo), "wall_s": wall, "runs": runs_path, "summary": written,
+            "rows": table.num_rows, "errors": errors}
+
+
+def _remove(out: Path) -> None:
+    """Delete ``out`` (--force): a file, a symlink or a directory tree."""
+    import shutil
+
+    if out.is_dir() and not out.is_symlink():
+        shutil.rmtree(out)
+    else:
+        out.unlink()
 
 
 def _check(n, laws, vary_texts, seed, scenario, base_overrides):
