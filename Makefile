@@ -44,7 +44,7 @@ selftest: $(STAMPS)/build
 
 ## paper: the paper's flight test in simulation, four laws, Figs. 4-10 and Table I (docs/simulation.md)
 paper: selftest
-	$(VENV)/bin/tiltmrac paper --out runs/paper
+	$(VENV)/bin/tiltmrac paper --out runs/paper --force
 
 ## test: every test (cross-checks, symbolic proofs, property tests, staleness)
 test: $(STAMPS)/build

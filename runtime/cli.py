@@ -17,19 +17,42 @@ DIR/<law>/ and reports into DIR/report/; ``sweep`` flies every law at each value
 key and prints a Markdown table (``runtime/sim/sweep.py``); ``fly`` is the companion
 computer's control loop over the real links and ``sitl`` the simulated vehicle behind the
 same protocols (docs/flying.md); ``campaign`` flies N random draws with every law on
-Dask (``runtime/campaign/``). A bad scenario, parameter or path prints one
-line to stderr and exits 2.
+Dask (``runtime/campaign/``).
+
+Outcomes (runtime/exit_codes.py holds the one table; docs/simulation.md, docs/flying.md):
+
+* bad input (a scenario, configuration, parameter, option, path or run directory that
+  is rejected) prints one line ``tiltmrac: error: FILE: 'KEY': PROBLEM`` and exits
+  BAD_INPUT (2) before anything is written; an argument error of the command line too;
+* ``simulate`` exits OK (0) when the run flew its duration and CRASHED (4) when it
+  stopped early (the vehicle crashed or diverged; the run is written all the same);
+* ``paper`` exits OK once the report is written, and says on stderr which runs stopped
+  early (the law ``locked`` does by design, decision D-24);
+* ``campaign`` exits RUNS_FAILED (6) when any run raised, and its last line says how many;
+* any other exception is a bug: one line ``tiltmrac: internal error: ...`` and INTERNAL
+  (1); ``--debug`` shows its traceback. Ctrl-C exits INTERRUPTED (130).
+
+No command overwrites or deletes an existing run directory: ``--out`` must be new or
+empty (``--out ""`` is refused) unless ``--force``, which replaces it as a whole once
+the new one is complete. ``simulate``, ``report`` and ``paper`` write into a temporary
+sibling renamed into place at the end; ``fly`` creates its directory only when the links
+are up and the flight starts; ``sitl --truth`` refuses an existing file; ``campaign``
+resumes a directory holding the same campaign and refuses any other.
 """
 from __future__ import annotations
 
 import argparse
 import importlib
+import os
 import sys
+import traceback
 import warnings
 from pathlib import Path
 
+from .exit_codes import ExitCode
 from .flight.config import FlyConfigError
 from .params import ParameterError
+from .sim.logio import RunDirError, check_out_dir, staged_dir
 from .sim.scenario import LAWS, ScenarioError
 
 __all__ = ["main"]
@@ -38,42 +61,81 @@ PAPER_SCENARIO = "scenarios/paper_cart.toml"
 PAPER_OUT = "runs/paper"
 
 
-def main(argv=None) -> int:
-    """Run the command line ``argv`` (default sys.argv[1:]); return the exit status (0, or 2 on errors)."""
+def main(argv=None) -> ExitCode:
+    """Run the command line ``argv`` (default sys.argv[1:]); return its ExitCode (the module docstring).
+
+    An argument error exits through SystemExit(BAD_INPUT) with one line, as argparse does.
+    """
     args = _parser().parse_args(argv)
     old_show = warnings.showwarning
     warnings.showwarning = _show_warning
     try:
-        args.run(args)
-    except (ScenarioError, ParameterError, FlyConfigError, CommandError, OSError) as err:
+        code = args.run(args)
+    except _BAD_INPUT as err:
         print(f"tiltmrac: error: {_one_line(err)}", file=sys.stderr)
-        return 2
+        return ExitCode.BAD_INPUT
+    except KeyboardInterrupt:
+        print("tiltmrac: interrupted", file=sys.stderr)
+        return ExitCode.INTERRUPTED
+    except Exception as err:                            # the safety net: a bug, never a traceback by default
+        if args.debug:
+            traceback.print_exc()
+        print(f"tiltmrac: internal error: {type(err).__name__}: {_one_line(err)}"
+              + ("" if args.debug else " (run with --debug for the traceback)"), file=sys.stderr)
+        return ExitCode.INTERNAL
     finally:
         warnings.showwarning = old_show
-    return 0
+    return ExitCode.OK if code is None else ExitCode(code)
+
+
+class CommandError(RuntimeError):
+    """A command that cannot run: a link of fly or sitl that does not open, a bad --fault or --vary, ..."""
+
+
+def _bad_input_errors():
+    from .campaign.draws import DrawError
+    from .campaign.driver import CampaignError
+
+    return (ScenarioError, ParameterError, FlyConfigError, RunDirError, DrawError, CampaignError, CommandError,
+            OSError)
+
+
+_BAD_INPUT = _bad_input_errors()
+
+
+class _Parser(argparse.ArgumentParser):
+    """argparse with one-line errors: ``tiltmrac simulate: error: ... (see --help)``, exit BAD_INPUT."""
+
+    def error(self, message):
+        self.exit(ExitCode.BAD_INPUT, f"{self.prog}: error: {' '.join(message.split())} (see {self.prog} --help)\n")
 
 
 def _parser():
-    p = argparse.ArgumentParser(prog="tiltmrac", description="Simulate the tilt-rotor flight test and "
-                                                             "report it (docs/simulation.md).")
-    sub = p.add_subparsers(dest="command", required=True, metavar="{simulate,report,paper,sweep,fly,sitl,campaign}")
+    p = _Parser(prog="tiltmrac", description="Simulate the tilt-rotor flight test and report it "
+                                             "(docs/simulation.md).")
+    p.add_argument("--debug", action="store_true", help="show the traceback of an internal error")
+    sub = p.add_subparsers(dest="command", required=True, metavar="{simulate,report,paper,sweep,fly,sitl,campaign}",
+                           parser_class=_Parser)
 
     s = sub.add_parser("simulate", help="fly one scenario, write DIR/log.parquet, run.json, metrics.json")
     s.add_argument("scenario", metavar="SCENARIO", help="scenario file (TOML)")
     s.add_argument("--law", choices=tuple(LAWS), help="control law (default: the file's controller.law)")
-    s.add_argument("--out", required=True, metavar="DIR", help="run directory (created)")
+    s.add_argument("--out", required=True, metavar="DIR", help="run directory (created; must be new or empty)")
+    _force(s)
     _common(s)
     s.set_defaults(run=_simulate)
 
     r = sub.add_parser("report", help="draw the figures and the table of run directories")
     r.add_argument("dirs", nargs="+", metavar="DIR", help="run directories written by simulate")
-    r.add_argument("--out", required=True, metavar="REPORT", help="report directory (created)")
+    r.add_argument("--out", required=True, metavar="REPORT", help="report directory (created; must be new or empty)")
+    _force(r)
     r.set_defaults(run=_report)
 
     a = sub.add_parser("paper", help="fly the paper's scenario with every law, then report")
     a.add_argument("--out", default=PAPER_OUT, metavar="DIR", help=f"output directory (default {PAPER_OUT})")
     a.add_argument("--scenario", default=PAPER_SCENARIO, metavar="FILE",
                    help=f"scenario file (default {PAPER_SCENARIO}, from the repository root)")
+    _force(a)
     _common(a)
     a.set_defaults(run=_paper)
 
@@ -84,6 +146,7 @@ def _parser():
     w.add_argument("--laws", default=",".join(LAWS), help="comma-separated laws (default: all)")
     w.add_argument("--set", action="append", default=[], dest="overrides", metavar="section.key=value",
                    help="override one more key (repeatable)")
+    _debug(w)
     w.set_defaults(run=_sweep)
 
     f = sub.add_parser("fly", help="the companion computer's control loop (autopilot, mocap, servos)")
@@ -91,6 +154,7 @@ def _parser():
     f.add_argument("--out", metavar="DIR", help="run directory (default: the config's out)")
     f.add_argument("--set", action="append", default=[], dest="overrides", metavar="section.key=value",
                    help="override one key of the configuration (repeatable)")
+    _force(f)
     f.set_defaults(run=_fly)
 
     v = sub.add_parser("sitl", help="the simulated vehicle behind the real protocols, in real time")
@@ -106,6 +170,7 @@ def _parser():
                    help="mocap-drop@T:S, servo-corrupt@T:N, servo-overload@T:ID, autopilot-close@T")
     v.add_argument("--set", action="append", default=[], dest="overrides", metavar="section.key=value",
                    help="override one scenario key (repeatable)")
+    _force(v, "--truth FILE")
     v.set_defaults(run=_sitl)
 
     c = sub.add_parser("campaign", help="fly N random parameter draws with every law on Dask")
@@ -123,6 +188,9 @@ def _parser():
     c.add_argument("--set", action="append", default=[], dest="overrides", metavar="section.key=value",
                    help="override one scenario key for every run (repeatable)")
     c.add_argument("--quiet", action="store_true", help="no progress bar")
+    c.add_argument("--force", action="store_true",
+                   help="replace an --out that holds anything but this campaign (default: refuse)")
+    _debug(c)
     c.set_defaults(run=_campaign)
     return p
 
@@ -133,42 +201,70 @@ def _common(p):
     p.add_argument("--quiet", action="store_true", help="no progress bar")
 
 
+def _force(p, what="--out DIR"):
+    p.add_argument("--force", action="store_true",
+                   help=f"replace an existing {what} (default: refuse anything but a new or empty one)")
+    _debug(p)
+
+
+def _debug(p):
+    """--debug after the subcommand too (default SUPPRESS keeps the top-level value)."""
+    p.add_argument("--debug", action="store_true", default=argparse.SUPPRESS, help="show the traceback of an "
+                                                                                   "internal error")
+
+
 # ------------------------------------------------------------------ subcommands
 
 def _simulate(args):
+    """Fly, then write the run in one rename; CRASHED when it stopped early (the run is kept)."""
     from .sim.scenario import load
 
+    check_out_dir(args.out, force=args.force)            # refuse before the flight, not after it
     scenario = load(args.scenario, args.overrides)
     law = args.law or scenario.law
-    paths = _fly_one(scenario.with_law(law), law, args.out, args.quiet)
+    log = _fly_log(scenario.with_law(law), law, args.quiet)
+    with staged_dir(args.out, force=args.force) as tmp:
+        paths = _write(log, scenario, tmp)
     for path in paths:
-        print(path)
+        print(Path(args.out) / path.relative_to(tmp))
+    return ExitCode.OK if log.completed else ExitCode.CRASHED
 
 
 def _report(args):
     for d in args.dirs:
         if not Path(d, "run.json").is_file():
             raise FileNotFoundError(f"{d}: not a run directory (no run.json)")
+    check_out_dir(args.out, force=args.force)
     make_report = importlib.import_module("tiltmrac.runtime.sim.report").make_report
-    for path in make_report([Path(d) for d in args.dirs], Path(args.out)):
-        print(path)
+    with staged_dir(args.out, force=args.force) as tmp:
+        written = [Path(p) for p in make_report([Path(d) for d in args.dirs], tmp)]
+    for path in written:
+        print(Path(args.out) / path.relative_to(tmp))
 
 
 def _paper(args):
+    """Every law into DIR/<law>/ (staged, renamed in once all flew), then the report into DIR/report/."""
     from .sim.scenario import load
 
     if args.scenario == PAPER_SCENARIO and not Path(PAPER_SCENARIO).is_file():
         raise FileNotFoundError(2, "No such file (run from the repository root, or pass --scenario)",
                                 PAPER_SCENARIO)
+    check_out_dir(args.out, force=args.force)
     scenario = load(args.scenario, args.overrides)
     out = Path(args.out)
-    dirs = []
-    for law in LAWS:
-        _fly_one(scenario.with_law(law), law, out / law, args.quiet)
-        dirs.append(out / law)
+    logs = {law: _fly_log(scenario.with_law(law), law, args.quiet) for law in LAWS}
+    with staged_dir(out, force=args.force) as tmp:
+        for law, log in logs.items():
+            _write(log, scenario, tmp / law)
+    dirs = [out / law for law in LAWS]
     make_report = importlib.import_module("tiltmrac.runtime.sim.report").make_report
-    written = [Path(p) for p in make_report(dirs, out / "report")]
+    with staged_dir(out / "report") as tmp:
+        written = [out / "report" / Path(p).relative_to(tmp) for p in make_report(dirs, tmp)]
+    stopped = [f"{law} at t = {_t_end(log):.3f} s ({log.failure})" for law, log in logs.items() if not log.completed]
     print(f"runs: {', '.join(str(d) for d in dirs)}")
+    if stopped:
+        print(f"stopped early: {'; '.join(stopped)} (reported as flown; the law locked stops by design, D-24)",
+              file=sys.stderr)
     figures = [p for p in written if p.suffix == ".png"]
     others = [p for p in written if p.suffix != ".png"]
     if figures:
@@ -188,16 +284,12 @@ def _sweep(args):
     print(sweep.table(args.key, laws, rows), end="")
 
 
-class CommandError(RuntimeError):
-    """A command that cannot run: a link of fly or sitl that does not open, a bad --fault or --vary, ..."""
-
-
 def _fly(args):
     from .flight import app
     from .flight.servos import ServoBusError
 
     try:
-        app.fly(args.config, args.overrides, out=args.out)
+        app.fly(args.config, args.overrides, out=args.out, force=args.force)
     except ServoBusError as err:
         raise CommandError(f"servos: {err}") from None
 
@@ -210,33 +302,76 @@ def _sitl(args):
             app.parse_fault(text)
         except ValueError as err:
             raise CommandError(str(err)) from None
-    app.run(args.scenario, overrides=args.overrides, duration=args.duration, autopilot_url=args.autopilot,
-            mocap_url=args.mocap, servo_link=args.servo_link, truth=args.truth, faults=args.fault,
-            signing_key=args.signing_key)
+    with _staged_truth(args.truth, args.force) as truth:
+        app.run(args.scenario, overrides=args.overrides, duration=args.duration, autopilot_url=args.autopilot,
+                mocap_url=args.mocap, servo_link=args.servo_link, truth=truth, faults=args.fault,
+                signing_key=args.signing_key)
+
+
+class _staged_truth:
+    """The NPZ path sitl writes its truth to: a temporary sibling renamed to FILE when the run returns.
+
+    FILE (numpy's name: ``.npz`` appended when missing) must not exist unless force;
+    None when no --truth was given. On an exception the temporary file is removed.
+    """
+
+    def __init__(self, truth, force):
+        self.final = None
+        if truth is not None:
+            if not str(truth).strip():
+                raise CommandError("--truth '': empty path (name an .npz file)")
+            self.final = Path(truth if str(truth).endswith(".npz") else f"{truth}.npz")
+            if self.final.is_dir():
+                raise CommandError(f"--truth {self.final}: is a directory")
+            if self.final.exists() and not force:
+                raise CommandError(f"--truth {self.final}: exists; choose a new file or pass --force to replace it")
+            if not self.final.parent.is_dir():
+                raise CommandError(f"--truth {self.final}: no directory {self.final.parent}")
+            self.tmp = self.final.with_name(f".{self.final.stem}.{os.getpid()}.partial.npz")
+
+    def __enter__(self):
+        return None if self.final is None else str(self.tmp)
+
+    def __exit__(self, exc_type, exc, tb):
+        if self.final is not None:
+            if exc_type is None and self.tmp.exists():
+                os.replace(self.tmp, self.final)
+            else:
+                self.tmp.unlink(missing_ok=True)
+        return False
 
 
 def _campaign(args):
-    from .campaign.draws import DrawError
-    from .campaign.driver import CampaignError, run_campaign
+    from .campaign.driver import run_campaign
 
-    try:
-        run_campaign(args.scenario, n=args.n, laws=args.laws, vary=args.vary, seed=args.seed, out=args.out,
-                     scheduler=args.scheduler, workers=args.workers, base_overrides=args.overrides,
-                     progress=not args.quiet)
-    except (DrawError, CampaignError) as err:
-        raise CommandError(str(err)) from None
+    done = run_campaign(args.scenario, n=args.n, laws=args.laws, vary=args.vary, seed=args.seed, out=args.out,
+                        scheduler=args.scheduler, workers=args.workers, base_overrides=args.overrides,
+                        progress=not args.quiet, force=args.force)
+    if done["errors"]:
+        print(f"tiltmrac: campaign: {done['errors']} of {done['rows']} run(s) raised (their rows in "
+              f"{done['runs']} say why)", file=sys.stderr)
+        return ExitCode.RUNS_FAILED
+    return ExitCode.OK
 
 
-def _fly_one(scenario, law, out, quiet):
-    """Fly scenario with law, write the run into out; return the written paths."""
-    from .sim.logio import write_run
-
+def _fly_log(scenario, law, quiet):
+    """Fly scenario with law (a progress bar unless quiet); say on stderr when the run stopped early."""
     fly = importlib.import_module("tiltmrac.runtime.sim.flight").fly
     with _Progress(scenario.duration_s, f"{scenario.name} {law}", quiet) as progress:
         log = fly(scenario, law, progress=progress)
     if not log.completed:
-        t_end = float(log.columns["t"][-1]) if log.steps else 0.0
-        print(f"tiltmrac: {law}: the run stopped at t = {t_end:.3f} s ({log.failure})", file=sys.stderr)
+        print(f"tiltmrac: {law}: the run stopped at t = {_t_end(log):.3f} s ({log.failure})", file=sys.stderr)
+    return log
+
+
+def _t_end(log):
+    return float(log.columns["t"][-1]) if log.steps else 0.0
+
+
+def _write(log, scenario, out):
+    """logio.write_run of log into out; returns the written paths."""
+    from .sim.logio import write_run
+
     return write_run(out, log, scenario)
 
 

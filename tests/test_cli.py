@@ -147,7 +147,7 @@ def test_simulate_writes_the_run_and_prints_its_paths(capsys, flight, tmp_path):
 def test_simulate_defaults_to_the_files_law(capsys, flight, tmp_path):
     assert run(capsys, "simulate", PAPER, "--out", str(tmp_path), "--quiet")[0] == 0
     assert flight.calls[0][1] == "crmrac"
-    assert run(capsys, "simulate", PAPER, "--out", str(tmp_path), "--quiet",
+    assert run(capsys, "simulate", PAPER, "--out", str(tmp_path), "--quiet", "--force",
                "--set", "controller.law=pd")[0] == 0
     assert flight.calls[1][1] == "pd"
 
@@ -155,7 +155,7 @@ def test_simulate_defaults_to_the_files_law(capsys, flight, tmp_path):
 def test_simulate_reports_a_run_that_stopped_early(capsys, flight, tmp_path):
     flight.completed = False
     code, out, err = run(capsys, "simulate", PAPER, "--out", str(tmp_path), "--quiet")
-    assert code == 0 and "stopped at t = 0.193 s (attitude)" in err
+    assert code == 4 and "stopped at t = 0.193 s (attitude)" in err          # CRASHED, the run kept
     assert json.loads((tmp_path / "run.json").read_text())["failure"] == "attitude"
 
 
@@ -173,9 +173,9 @@ def test_progress_bar_only_for_runs_longer_than_a_second(capsys, flight, tmp_pat
     run(capsys, "simulate", PAPER, "--out", str(tmp_path))
     assert capsys.readouterr().err == ""                          # fast: no bar
     flight.sleep = 1.5
-    _, _, err = run(capsys, "simulate", PAPER, "--out", str(tmp_path))
+    _, _, err = run(capsys, "simulate", PAPER, "--out", str(tmp_path), "--force")
     assert "s simulated" in err and "paper_cart crmrac" in err
-    _, _, err = run(capsys, "simulate", PAPER, "--out", str(tmp_path), "--quiet")
+    _, _, err = run(capsys, "simulate", PAPER, "--out", str(tmp_path), "--quiet", "--force")
     assert err == ""
 
 
@@ -188,8 +188,9 @@ def test_report_passes_the_directories(capsys, flight, report, tmp_path):
         assert run(capsys, "simulate", PAPER, "--law", law, "--out", str(dirs[-1]), "--quiet")[0] == 0
     code, out, err = run(capsys, "report", *map(str, dirs), "--out", str(tmp_path / "rep"))
     assert code == 0 and err == ""
-    assert report == [(dirs, tmp_path / "rep")]
-    assert out.split()[-1] == str(tmp_path / "rep" / "table1.md")
+    (called, staged), = report                     # written into a sibling, renamed to --out at the end
+    assert called == dirs and staged.parent == tmp_path and not staged.exists()
+    assert out.split()[-1] == str(tmp_path / "rep" / "table1.md") and (tmp_path / "rep" / "table1.md").is_file()
 
 
 def test_paper_flies_every_law_then_reports(capsys, flight, report, tmp_path):
@@ -197,7 +198,8 @@ def test_paper_flies_every_law_then_reports(capsys, flight, report, tmp_path):
     assert code == 0
     laws = ["crmrac", "emod", "pd", "locked"]
     assert [law for _, law in flight.calls] == laws
-    assert report == [([tmp_path / law for law in laws], tmp_path / "report")]
+    (called, staged), = report
+    assert called == [tmp_path / law for law in laws] and (tmp_path / "report" / "table1.md").is_file()
     for law in laws:
         assert json.loads((tmp_path / law / "run.json").read_text())["law"] == law
     assert f"table: {tmp_path / 'report' / 'table1.md'}" in out

@@ -13,6 +13,7 @@ import time
 import warnings
 
 from .. import params as _params
+from ..sim.logio import check_out_dir, claim_out_dir
 from ..sim.scenario import load as load_scenario
 from .config import load_fly_config
 from .flightlog import FlightRecorder, format_loop_stats, loop_stats
@@ -64,24 +65,39 @@ def _open_servos(make, deadline_s=STARTUP_S):
         time.sleep(0.1)
 
 
-def fly(config_path, overrides=(), *, out=None, print_fn=print) -> dict:
-    """Fly the configuration; returns run.json's summary (loop statistics, counts). out overrides the config's."""
+def fly(config_path, overrides=(), *, out=None, force=False, print_fn=print) -> dict:
+    """Fly the configuration; returns run.json's summary (loop statistics, counts). out overrides the config's.
+
+    The run directory must be new or empty unless force (logio.check_out_dir, checked
+    before any link opens); it is created only once the links are up, so a flight that
+    never starts leaves the file system as it was.
+    """
     cfg = load_fly_config(config_path, overrides)
     with warnings.catch_warnings():
         warnings.simplefilter("ignore", _params.ParameterWarning)
         scenario = load_scenario(cfg[""]["mission"])
         scenario.controller_params(cfg[""]["law"])            # fail early, naming a bad parameter
-    recorder = FlightRecorder(out or cfg[""]["out"], law=cfg[""]["law"], scenario_name=scenario.name,
-                              T_max=cfg["autopilot"]["T_max"], nominal_period_s=1.0 / scenario.controller["rate_hz"])
+    out_dir = check_out_dir(cfg[""]["out"] if out is None else out, force=force,
+                            what="--out" if out is not None else f"{config_path}: 'out'")
+    recorder, before = None, []                               # events of the link start-up, kept for the log
     rejected = {"count": 0}
 
     def on_reject(link, reason, msg_type, src):
         rejected["count"] += 1
-        recorder.event("rejected", link=link, reason=reason, msg_type=msg_type, src=list(src))
+        fields = dict(link=link, reason=reason, msg_type=msg_type, src=list(src))
+        if recorder is None:
+            before.append(fields)
+        else:
+            recorder.event("rejected", **fields)
 
     links = None
     try:
         links = open_links(cfg, on_reject)
+        recorder = FlightRecorder(claim_out_dir(out_dir, force=force), law=cfg[""]["law"],
+                                  scenario_name=scenario.name, T_max=cfg["autopilot"]["T_max"],
+                                  nominal_period_s=1.0 / scenario.controller["rate_hz"])
+        for fields in before:
+            recorder.event("rejected", **fields)
         with warnings.catch_warnings():
             warnings.simplefilter("ignore", _params.ParameterWarning)
             runner = Runner(cfg, scenario, *links, recorder, log_event=recorder.event)
@@ -95,7 +111,7 @@ def fly(config_path, overrides=(), *, out=None, print_fn=print) -> dict:
         print_fn(format_loop_stats(stats))
         return summary
     except BaseException:
-        if not recorder.closed:
+        if recorder is not None and not recorder.closed:
             recorder.close(completed=False, failure="interrupted", summary={})
         raise
     finally:
