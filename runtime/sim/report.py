@@ -159,7 +159,7 @@ def load_run(d) -> Run:
     missing = [c for c in REQUIRED_COLUMNS if c not in log.columns]
     if missing:
         raise RunDirError(f"{d}: log.parquet lacks column(s) {', '.join(missing)}")
-    if log.steps == 0:
+    if np.asarray(log.columns["t"]).size == 0:
         raise RunDirError(f"{d}: log.parquet has no rows: nothing to draw")
     _check_metrics(d / "metrics.json", metrics)
     run = Run(d, log, dict(metrics or {}))
