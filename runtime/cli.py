@@ -71,13 +71,13 @@ def main(argv=None) -> ExitCode:
     warnings.showwarning = _show_warning
     try:
         code = args.run(args)
-    except _BAD_INPUT as err:
-        print(f"tiltmrac: error: {_one_line(err)}", file=sys.stderr)
-        return ExitCode.BAD_INPUT
     except KeyboardInterrupt:
         print("tiltmrac: interrupted", file=sys.stderr)
         return ExitCode.INTERRUPTED
     except Exception as err:                            # the safety net: a bug, never a traceback by default
+        if _is_bad_input(err):
+            print(f"tiltmrac: error: {_one_line(err)}", file=sys.stderr)
+            return ExitCode.BAD_INPUT
         if args.debug:
             traceback.print_exc()
         print(f"tiltmrac: internal error: {type(err).__name__}: {_one_line(err)}"
@@ -101,6 +101,18 @@ def _bad_input_errors():
 
 
 _BAD_INPUT = _bad_input_errors()
+
+#: Bad-input errors of modules too heavy to import with the command (pymavlink): (module, class).
+#: Such an error can only have been raised once its module is loaded, so it is looked up there.
+_LAZY_BAD_INPUT = ((f"{__package__}.flight.mavlink_link", "SigningKeyError"),)
+
+
+def _is_bad_input(err) -> bool:
+    """Whether err is a rejected input (one line, BAD_INPUT) rather than a bug."""
+    if isinstance(err, _BAD_INPUT):
+        return True
+    lazy = tuple(getattr(sys.modules[m], name) for m, name in _LAZY_BAD_INPUT if m in sys.modules)
+    return isinstance(err, lazy)
 
 
 class _Parser(argparse.ArgumentParser):

@@ -251,3 +251,12 @@ def test_campaign_whose_runs_raise_exits_runs_failed(tmp_path):
     assert code == ExitCode.RUNS_FAILED == 6, err
     assert err.strip().splitlines()[-1].startswith("tiltmrac: campaign: 2 of 2 run(s) raised")
     assert (out / "runs.parquet").is_file()
+
+
+def test_sitl_with_a_bad_signing_key_is_bad_input(tmp_path):
+    key = tmp_path / "key"
+    key.write_bytes(os.urandom(300))
+    key.chmod(0o600)
+    code, _, err = run_main(["sitl", PAPER, "--signing-key", key, "--servo-link", tmp_path / "servos",
+                             "--duration", "1"])
+    assert_one_line_error(code, err, str(key), "300 bytes")
