@@ -1,5 +1,5 @@
 # GENERATED FILE - DO NOT EDIT BY HAND. Regenerate: make derive
-# derivation sha256 6fbbed854ce9b004
+# derivation sha256 93f1720c6f34b9da
 """Typing stub of tiltmrac.kernels (float64 arrays in and out; see docs/kernels.md)."""
 import numpy as np
 from numpy.typing import NDArray

@@ -6,7 +6,7 @@
  *              -> (eta[6])
  *              matrices column-major, as CasADi stores them
  * Total ops:   2469
- * Inputs:      derivation sha256 6fbbed854ce9b004 (the .py and .jinja files of derive/;
+ * Inputs:      derivation sha256 93f1720c6f34b9da (the .py and .jinja files of derive/;
  *              sympy 1.14.0, casadi 3.8.2)
  * Regenerate:  make derive
  * ======================================================================== */

@@ -2,7 +2,7 @@
  * GENERATED FILE - DO NOT EDIT BY HAND.
  * Kernel:      structured RK4 steps of (46) and (47), and w of (36)
  * Derived by:  derive.mrac.step_invariants, derive.mrac.constrained_rhs_structured, derive.mrac.rk4_step, derive.mrac.adaptive_w
- * Inputs:      derivation sha256 6fbbed854ce9b004 (the .py and .jinja files of derive/;
+ * Inputs:      derivation sha256 93f1720c6f34b9da (the .py and .jinja files of derive/;
  *              sympy 1.14.0, casadi 3.8.2)
  * Regenerate:  make derive
  * ======================================================================== */
@@ -55,6 +55,9 @@ casadi_real tr_mrac_gain_weight(int block, const casadi_real* x, const casadi_re
   return s;
 }
 
+/* derive.mrac.step_invariants (46) and emod_invariants (47) as loops: ePe, eMe, a = (P e)[6:12],
+ * b = (M e)[6:12], c = sigma |a|^p, c_emod = sigma |a|; tests/test_mrac_invariants.py checks
+ * the steps built on them against the derivation evaluated numerically. */
 void tr_mrac_step_invariants(const casadi_real* e, const casadi_real* P, const casadi_real* M, casadi_real sigma,
                              casadi_real p, tr_mrac_invariants* out) {
   casadi_real n2 = TR_C(0.0);

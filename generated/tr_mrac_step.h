@@ -2,7 +2,7 @@
  * GENERATED FILE - DO NOT EDIT BY HAND.
  * Kernel:      structured RK4 steps of (46) and (47), and w of (36)
  * Derived by:  derive.mrac.step_invariants, derive.mrac.constrained_rhs_structured, derive.mrac.rk4_step, derive.mrac.adaptive_w
- * Inputs:      derivation sha256 6fbbed854ce9b004 (the .py and .jinja files of derive/;
+ * Inputs:      derivation sha256 93f1720c6f34b9da (the .py and .jinja files of derive/;
  *              sympy 1.14.0, casadi 3.8.2)
  * Regenerate:  make derive
  * ======================================================================== */
