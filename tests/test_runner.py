@@ -25,6 +25,9 @@ class FakeAutopilot:
     def heartbeat_age(self, now):
         return now - self.t_hb
 
+    def link_age(self, now):
+        return now - self.t_hb
+
     def send_thrusts(self, T):
         assert np.all(np.isfinite(T))
         self.sent.append(np.array(T))

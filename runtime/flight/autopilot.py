@@ -1,8 +1,9 @@
 """The autopilot as the companion computer sees it: attitude and rates in, thrusts out.
 
 ``MavlinkAutopilot`` talks MAVLink 2 over a ``MavlinkLink``: it keeps the newest
-ATTITUDE (converted to tiltmrac's frames by ``frames.attitude_from_mavlink``) and the
-last HEARTBEAT, and sends the four thrusts as SET_ACTUATOR_CONTROL_TARGET, actuator
+ATTITUDE (converted to tiltmrac's frames by ``frames.attitude_from_mavlink``), the
+last HEARTBEAT and the receive time of the last packet of any kind from the autopilot,
+and sends the four thrusts as SET_ACTUATOR_CONTROL_TARGET, actuator
 group 0, ``controls[0:4]`` = the normalized commands of ``ThrustMap`` and zeros after.
 
 Which autopilot firmware acts on SET_ACTUATOR_CONTROL_TARGET (checked against the
@@ -22,6 +23,14 @@ firmware's sources, pull requests and maintainers' statements):
 - ArduPilot does not handle it (neither the common nor the Copter message handler has a
   case for it). A companion there uses SET_ATTITUDE_TARGET (Guided / Guided_NoGPS),
   RC_CHANNELS_OVERRIDE, MAV_CMD_DO_SET_SERVO, or a Lua script.
+
+Liveness (docs/flying.md, Liveness): the autopilot is alive while any packet from its
+(system, component) that the link accepted (CRC, signature when required) is recent:
+``link_age(now)``. HEARTBEAT comes at 1 Hz, ATTITUDE at the loop's rate, so judging by
+every accepted packet needs one of ~150 per second to get through instead of the one
+heartbeat, which a flood that costs the link a share of its packets would otherwise
+take (a 1.5 s timeout is missed by losing one heartbeat). A packet from another source,
+or one the link rejected, never counts.
 
 The SITL vehicle (``runtime/sitl/autopilot.py``) accepts it as PX4 v1.13 with a
 pass-through mixer would.
@@ -71,6 +80,9 @@ class Autopilot(Protocol):
     def heartbeat_age(self, now: float) -> float:
         """Seconds since the last HEARTBEAT (inf before the first)."""
 
+    def link_age(self, now: float) -> float:
+        """Seconds since the last accepted packet of any kind from the autopilot (inf before the first)."""
+
     def send_thrusts(self, T) -> np.ndarray:
         """Command the four thrusts T (N); returns the normalized commands sent."""
 
@@ -90,6 +102,7 @@ class MavlinkAutopilot:
         self.target = (int(target_system), int(target_component))
         self._attitude: AttitudeSample | None = None
         self.last_heartbeat: float | None = None     # s, receive time
+        self.last_heard: float | None = None         # s, receive time of the last packet from the autopilot
         self.base_mode = 0                           # MAV_MODE_FLAG bits of the last HEARTBEAT
         self.custom_mode = 0
         self.system_status = 0                       # MAV_STATE
@@ -110,12 +123,17 @@ class MavlinkAutopilot:
         """Seconds from the last HEARTBEAT to now (inf before the first)."""
         return math.inf if self.last_heartbeat is None else now - self.last_heartbeat
 
+    def link_age(self, now: float) -> float:
+        """Seconds from the last accepted packet of any kind from the autopilot to now (inf before the first)."""
+        return math.inf if self.last_heard is None else now - self.last_heard
+
     def update(self, now: float) -> None:
-        """Drain the link, keeping the newest ATTITUDE and the last HEARTBEAT (receive time now, s)."""
+        """Drain the link, keeping the newest ATTITUDE, the last HEARTBEAT and the last packet's time (now, s)."""
         for msg in self.link.poll():
             if (msg.get_srcSystem(), msg.get_srcComponent()) != self.target:
                 self.ignored += 1
                 continue
+            self.last_heard = now
             kind = msg.get_type()
             if kind == "ATTITUDE":
                 self._on_attitude(now, msg)

@@ -20,7 +20,10 @@ runtime/sim/logio.py ``COLUMNS``, plus the flight's ``extra_columns``, by defaul
 - ``DIR/events.jsonl``: ``event(kind, **fields)`` writes one JSON object per line
   (``kind``, ``t_wall`` unix time in s, the fields), flushed at each line (and
   fsync'ed with ``fsync=True``): failsafe entries, link rejections, servo errors,
-  mode changes, as the runner reports them.
+  mode changes, as the runner reports them. Events that may come by the thousand (rejected
+  packets, servo bus faults) go through an ``EventTally`` (``tally(kind)``): one line per
+  key (e.g. link and reason) per second at most, carrying the count since the previous
+  line of that key and the total, so a flood cannot grow the file or stall the loop.
 
 ``close(completed, failure, summary)`` ends the stream and writes ``DIR/log.parquet``,
 ``DIR/run.json`` and ``DIR/metrics.json`` through logio/metrics, so ``tiltmrac report
@@ -47,7 +50,7 @@ import numpy as np
 
 from ..sim import logio
 
-__all__ = ["FLIGHT_COLUMNS", "MODES", "STREAM", "EVENTS", "FlightRecorder", "recover", "read_stream",
+__all__ = ["FLIGHT_COLUMNS", "MODES", "STREAM", "EVENTS", "TALLY_PERIOD_S", "EventTally", "FlightRecorder", "recover", "read_stream",
            "read_events", "loop_stats", "format_loop_stats"]
 
 #: The flight's columns after the simulator's: (name, dtype). mode: MODES code;
@@ -66,6 +69,58 @@ _META = b"tiltmrac.flight"
 _EOS = b"\xff\xff\xff\xff\x00\x00\x00\x00"
 _INT32 = (-2 ** 31, 2 ** 31)
 _CAPACITY = 1024                    # rows buffered at most before a batch is written anyway
+#: s between two lines of one EventTally key at most once a second (the first one is written at once).
+TALLY_PERIOD_S = 1.0
+
+
+class EventTally:
+    """Rate-limited events with counts: at most one line per key per period_s.
+
+    ``note(key, **sample)`` counts one occurrence of key (a dict of JSON-safe fields,
+    e.g. {"link": "mocap", "reason": "bad_data"}). The first occurrence of a key, and
+    the first one at least period_s after that key's previous line, is written at once
+    through emit(kind, **key, count=, total=, **sample): count is the occurrences since
+    the previous line of the key, total all of them so far, sample the newest
+    occurrence's fields. ``flush_due()`` writes the keys whose count waited period_s
+    (the recorder's watch thread calls it), ``flush()`` every waiting count (at close),
+    so no occurrence goes uncounted. ``totals``: key tuple -> count. Thread-safe.
+    """
+
+    def __init__(self, emit, kind: str, period_s: float = TALLY_PERIOD_S, clock=time.monotonic):
+        self._emit, self.kind, self.period_s, self.clock = emit, str(kind), float(period_s), clock
+        self._lock = threading.Lock()
+        self._pending: dict = {}            # key tuple -> (count since the last line, newest sample)
+        self._last: dict = {}               # key tuple -> clock time of its last line
+        self.totals: dict = {}              # key tuple -> count
+
+    def note(self, key: dict, **sample) -> None:
+        """Count one occurrence of key; write a line now when the key has none from the last period_s."""
+        k = tuple(key.items())
+        with self._lock:
+            self.totals[k] = self.totals.get(k, 0) + 1
+            self._pending[k] = (self._pending.get(k, (0, None))[0] + 1, sample)
+            last = self._last.get(k)
+            if last is None or self.clock() - last >= self.period_s:
+                self._write(k)
+
+    def flush_due(self) -> None:
+        """Write the waiting counts of keys whose last line is period_s old."""
+        with self._lock:
+            now = self.clock()
+            for k in [k for k in self._pending if now - self._last.get(k, -math.inf) >= self.period_s]:
+                self._write(k)
+
+    def flush(self) -> None:
+        """Write every waiting count now."""
+        with self._lock:
+            for k in list(self._pending):
+                self._write(k)
+
+    def _write(self, k):
+        """Under the lock: key k's waiting count as one line."""
+        count, sample = self._pending.pop(k)
+        self._last[k] = self.clock()
+        self._emit(self.kind, **dict(k), count=count, total=self.totals[k], **(sample or {}))
 
 
 class FlightRecorder:
@@ -99,6 +154,7 @@ class FlightRecorder:
         self._lock, self._event_lock = threading.Lock(), threading.Lock()
         self._last_flush, self._error, self.closed = time.monotonic(), None, False
         self.rows = 0
+        self._tallies: list[EventTally] = []
         self._stop = threading.Event()
         self._thread = threading.Thread(target=self._watch, name="flightlog-flush", daemon=True)
         self._thread.start()
@@ -162,8 +218,10 @@ class FlightRecorder:
             os.fsync(self._fd)
 
     def _watch(self):
-        """Background thread: write the rows of a loop that stopped appending (1.5 flush_every_s stale)."""
+        """Background thread: write the rows of a loop that stopped appending (1.5 flush_every_s stale),
+        and the tallies' counts that are due."""
         while not self._stop.wait(self.flush_every_s / 4.0):
+            self._flush_tallies(due_only=True)
             with self._lock:
                 stale = time.monotonic() - self._last_flush >= 1.5 * self.flush_every_s
                 if self._n and self._error is None and stale:
@@ -179,6 +237,19 @@ class FlightRecorder:
             raise OSError(f"FlightRecorder {self.dir}: writing the log failed") from self._error
 
     # ------------------------------------------------------------------ events
+    def tally(self, kind: str, period_s: float = TALLY_PERIOD_S) -> EventTally:
+        """A new EventTally writing kind events here, flushed by the watch thread and at close."""
+        t = EventTally(self.event, kind, period_s)
+        self._tallies.append(t)
+        return t
+
+    def _flush_tallies(self, due_only: bool) -> None:
+        for t in list(self._tallies):
+            try:
+                t.flush_due() if due_only else t.flush()
+            except ValueError:                       # closed meanwhile: close() flushed them first
+                pass
+
     def event(self, kind: str, **fields) -> None:
         """Append one event line to events.jsonl: kind, t_wall (unix s) and fields (JSON-safe; t: flight s)."""
         line = json.dumps(logio._jsonable({"kind": kind, "t_wall": time.time(), **fields}), allow_nan=False)
@@ -202,6 +273,7 @@ class FlightRecorder:
         _check_summary(summary)
         self._stop.set()
         self._thread.join()
+        self._flush_tallies(due_only=False)
         with self._lock:
             self._raise_if_failed()
             self._flush()

@@ -1,8 +1,8 @@
 """One MAVLink 2 connection (dialect common) with the project's security rules.
 
 ``open_link(url, source_system=, source_component=, allowed=[(sys, comp)], ...)`` returns a
-``MavlinkLink``: ``poll()`` drains every datagram waiting (non-blocking) and returns the
-accepted messages; ``send(msg)`` sends one built with ``link.mav.<name>_encode(...)``.
+``MavlinkLink``: ``poll()`` drains the datagrams waiting (non-blocking, within a budget) and
+returns the accepted messages; ``send(msg)`` sends one built with ``link.mav.<name>_encode(...)``.
 
 Rules, each drop reported through ``on_reject(reason, msg_type, src)`` and counted in
 ``link.rejected[reason]``:
@@ -15,6 +15,17 @@ Rules, each drop reported through ``on_reject(reason, msg_type, src)`` and count
 - ``stale_signature``: a correct signature whose timestamp does not advance (a replay);
 - ``unsigned``: no signature while ``require_signing``;
 - ``foreign_source``: a (system, component) not in ``allowed``.
+
+Floods (docs/flying.md, Floods): one ``poll()`` reads at most ``MAX_DATAGRAMS_PER_POLL``
+datagrams and stops after ``POLL_BUDGET_S`` of wall time, so a flood cannot stall the
+loop; what is left waits in the socket's receive buffer (``RCVBUF_BYTES`` asked for; the
+kernel caps it at net.core.rmem_max) for the next poll. Each datagram is screened on its
+header bytes before pymavlink parses it (``screen``): it must be a whole number of
+MAVLink packets (start byte, length and signature flag adding up to the datagram's size),
+at least one of them from an ``allowed`` (system, component); anything else is dropped
+for a few microseconds instead of a full parse, which keeps the drain far faster than a
+flood of random datagrams and so keeps the genuine sender's packets getting through.
+A real sender (pymavlink, mavlink-router) puts whole packets in each datagram.
 
 Transport: ``udpin:HOST:PORT`` binds HOST (a loopback address unless ``allow_remote``)
 and replies to the last peer whose packet was accepted; ``udpout:HOST:PORT`` connects a
@@ -55,7 +66,16 @@ REASONS = ("bad_crc", "bad_data", "unknown_message", "bad_signature", "stale_sig
            "foreign_source")
 KEY_BYTES = 32
 MAX_DATAGRAMS_PER_POLL = 512            # bounds one poll() under a flood
+#: Wall time one poll() may spend reading (s): at ~13 us of CPU per screened datagram a poll drains
+#: ~150 of them, ~23,000 a second at 150 Hz per link, and two links use 4 ms of the 6.7 ms period at most.
+POLL_BUDGET_S = 2e-3
+#: Receive buffer asked for (bytes; Linux doubles it, capped at net.core.rmem_max): ~1,260 small
+#: datagrams, a burst of which the polls drain in ~60 ms, so a genuine packet at the back of a full
+#: queue is still younger than autopilot.attitude_timeout_s (0.1 s). A bigger buffer would lose fewer
+#: packets in a flood but deliver them later than that; the kernel default holds 256.
+RCVBUF_BYTES = 512 << 10
 UDP_MAX = 65535
+_V2_HEADER, _V1_HEADER, _CRC, _SIGNATURE = 10, 6, 2, 13
 _EPOCH_2015 = 1420070400                # MAVLink signing timestamps count 10 us from 2015-01-01 UTC
 _UNKNOWN_SRC = (-1, -1)
 
@@ -181,6 +201,8 @@ class _UdpTransport:
         self.mode = ep.mode
         self.sock = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)
         try:
+            self.sock.setsockopt(socket.SOL_SOCKET, socket.SO_RCVBUF, RCVBUF_BYTES)
+            self.rcvbuf = self.sock.getsockopt(socket.SOL_SOCKET, socket.SO_RCVBUF)   # what the kernel gave
             if ep.mode == "udpin":
                 self.sock.bind((ep.host, ep.port))
             else:
@@ -242,6 +264,8 @@ class MavlinkLink:
         self.on_reject = on_reject
         self.rejected: collections.Counter = collections.Counter({r: 0 for r in REASONS})
         self.received = 0                            # accepted messages
+        self.datagrams = 0                           # datagrams read
+        self.budget_hits = 0                         # polls that stopped at the budget with data left
 
     @property
     def address(self) -> tuple:
@@ -253,18 +277,30 @@ class MavlinkLink:
         """True when this link signs what it sends and checks what it receives."""
         return self.mav.signing.secret_key is not None
 
-    def poll(self) -> list:
-        """Every accepted message waiting now, in arrival order; never blocks."""
+    def poll(self, budget_s: float = POLL_BUDGET_S, max_datagrams: int = MAX_DATAGRAMS_PER_POLL) -> list:
+        """The accepted messages of the datagrams waiting, in arrival order; never blocks.
+
+        Reads until the socket is empty, max_datagrams were read, or budget_s (s, wall
+        time) has passed; datagrams left wait for the next poll (``budget_hits`` counts
+        polls that stopped early).
+        """
         out = []
-        for _ in range(MAX_DATAGRAMS_PER_POLL):
+        t_end = time.monotonic() + budget_s
+        for k in range(max_datagrams):
+            if k and time.monotonic() > t_end:
+                self.budget_hits += 1
+                break
             got = self.transport.recv()
             if got is None:
                 break
             data, addr = got
-            accepted = self._parse_datagram(data)
+            self.datagrams += 1
+            accepted = self._take_datagram(data)
             if accepted:
                 self.transport.note_peer(addr)
                 out.extend(accepted)
+        else:
+            self.budget_hits += 1
         self.received += len(out)
         return out
 
@@ -283,6 +319,17 @@ class MavlinkLink:
         self.close()
 
     # ------------------------------------------------------------------ parsing
+    def _take_datagram(self, data: bytes) -> list:
+        """The accepted messages of one datagram: screened on its header bytes, then parsed."""
+        verdict = screen(data, self.allowed)
+        if verdict is None:
+            return self._parse_datagram(data)
+        reason, packets = verdict
+        msg_type, src = _describe_raw(data)
+        for _ in range(packets):
+            self._count(reason, msg_type, src)
+        return []
+
     def _parse_datagram(self, data: bytes) -> list:
         """The accepted messages of one datagram (a datagram never continues into the next)."""
         accepted = []
@@ -333,6 +380,37 @@ class MavlinkLink:
         self.mav.buf = bytearray()
         self.mav.buf_index = 0
         self.mav.expected_length = mavlink.HEADER_LEN_V1 + 2
+
+
+def screen(data: bytes, allowed: frozenset) -> tuple[str, int] | None:
+    """None when datagram data may hold an accepted packet, else (reason, packets it counts as).
+
+    Looks only at header bytes (no CRC, no signature: the full parse checks those):
+    data must be a whole number of MAVLink 2 or 1 packets, each of the size its length
+    byte and (MAVLink 2) signature flag give, and at least one must come from an
+    ``allowed`` (system, component). ("bad_data", 1) for a datagram that is not whole
+    packets; ("foreign_source", n) for n whole packets none of which is from an allowed
+    source.
+    """
+    off, n, packets, ours = 0, len(data), 0, False
+    while off < n:
+        magic = data[off]
+        if magic == mavlink.PROTOCOL_MARKER_V2 and off + _V2_HEADER <= n:
+            size = _V2_HEADER + data[off + 1] + _CRC + (_SIGNATURE if data[off + 2] & mavlink.MAVLINK_IFLAG_SIGNED else 0)
+            src = (data[off + 5], data[off + 6])
+        elif magic == mavlink.PROTOCOL_MARKER_V1 and off + _V1_HEADER <= n:
+            size = _V1_HEADER + data[off + 1] + _CRC
+            src = (data[off + 3], data[off + 4])
+        else:
+            return "bad_data", 1
+        if off + size > n:
+            return "bad_data", 1
+        ours = ours or src in allowed
+        off += size
+        packets += 1
+    if packets == 0:
+        return "bad_data", 1
+    return None if ours else ("foreign_source", packets)
 
 
 def _describe_raw(buf: bytes) -> tuple[str, tuple]:

@@ -23,7 +23,7 @@ Failsafes, each logged as an event and a bit of ``failsafe``:
 | cause | trigger | action |
 |---|---|---|
 | MOCAP_STALE | newest position older than mocap.timeout_ms | land blind: the position is held at the last sample (velocity 0) and the reference descends from it at land_rate; the landing continues even if motion capture returns |
-| HEARTBEAT_LOST | no HEARTBEAT for autopilot.heartbeat_timeout_s | nothing can reach the motors: stop commanding, tilts to 0, done |
+| HEARTBEAT_LOST | no accepted packet from the autopilot (any message, not only HEARTBEAT) for autopilot.heartbeat_timeout_s | nothing can reach the motors: stop commanding, tilts to 0, done |
 | ATTITUDE_STALE | no ATTITUDE for autopilot.attitude_timeout_s | as HEARTBEAT_LOST |
 | SERVO_ERROR | an error bit of servos.error_mask, or a failed read in more than servos.max_comm_failures cycles in a row | land: the reference descends from the current position, tilts keep being commanded |
 | CONTROLLER | an error status (TR_ERR_*) failsafe.controller_errors times in a row, or h <= 0 for failsafe.h_violation_s | land |
@@ -105,12 +105,12 @@ class Runner:
         self.prev_pos = None
 
     # ------------------------------------------------------------------ the loop
-    def run(self, max_s: float) -> dict:
-        """Fly until done (or max_s of wall time); returns the loop statistics."""
+    def run(self, max_s: float, startup_s: float = float("inf")) -> dict:
+        """Fly until done (or max_s of wall time, or startup_s still idle: links not up); returns the loop statistics."""
         start = self.clock()
         last = None
         k = 0
-        while self.mode != "done" and self.clock() - start < max_s:
+        while self.mode != "done" and self.clock() - start < (max_s if self.t0 is not None else min(max_s, startup_s)):
             deadline = start + k * self.dt
             wait = deadline - self.clock()
             if wait > 0:
@@ -144,7 +144,7 @@ class Runner:
         att = self.autopilot.attitude
         mc = self.mocap.latest
         return (np.inf if mc is None else now - mc.t_recv, np.inf if att is None else now - att.t,
-                self.autopilot.heartbeat_age(now))
+                self.autopilot.link_age(now))            # liveness: any accepted packet (autopilot.py)
 
     def _check_failsafes(self, now):
         if self.mode in ("idle", "done"):
