@@ -193,13 +193,16 @@ class CommandError(RuntimeError):
 
 
 def _fly(args):
+    from .exit_codes import ExitCode
     from .flight import app
     from .flight.servos import ServoBusError
 
     try:
-        app.fly(args.config, args.overrides, out=args.out)
-    except ServoBusError as err:
-        raise CommandError(f"servos: {err}") from None
+        summary = app.fly(args.config, args.overrides, out=args.out)
+    except ServoBusError as err:                     # the servos never answered: nothing flew
+        print(f"tiltmrac: error: servos: {_one_line(err)}", file=sys.stderr)
+        return ExitCode.LINK_FAILED
+    return ExitCode[summary["outcome"]]
 
 
 def _sitl(args):
@@ -210,9 +213,10 @@ def _sitl(args):
             app.parse_fault(text)
         except ValueError as err:
             raise CommandError(str(err)) from None
-    app.run(args.scenario, overrides=args.overrides, duration=args.duration, autopilot_url=args.autopilot,
-            mocap_url=args.mocap, servo_link=args.servo_link, truth=args.truth, faults=args.fault,
-            signing_key=args.signing_key)
+    summary = app.run(args.scenario, overrides=args.overrides, duration=args.duration,
+                      autopilot_url=args.autopilot, mocap_url=args.mocap, servo_link=args.servo_link,
+                      truth=args.truth, faults=args.fault, signing_key=args.signing_key)
+    return app.exit_code(summary)
 
 
 def _campaign(args):

@@ -1,29 +1,49 @@
 """``tiltmrac fly CONFIG``: open the links of a fly configuration, run the loop, close the log.
 
 The links (docs/flying.md): the autopilot over MAVLink 2 (pymavlink), motion capture as
-MAVLink ODOMETRY, the four AX-12A over Dynamixel Protocol 1.0 (dynamixel-sdk). Every
-rejected packet, failsafe and mode change goes to DIR/events.jsonl; every cycle to
+MAVLink ODOMETRY, the four AX-12A over Dynamixel Protocol 1.0 (dynamixel-sdk). Failsafes
+and mode changes go to DIR/events.jsonl, rejected packets and servo bus faults too, as
+rate-limited counts (``rejected``, ``servo_fault``: one line per link and reason, or servo
+and fault, per second at most; totals in run.json's summary); every cycle to
 DIR/flight.arrows (crash-safe), then log.parquet / run.json / metrics.json on close, so
 ``tiltmrac report DIR`` draws a real flight as it draws a simulated one.
+
+The outcome (``outcome``, docs/flying.md, Exit codes) is told by an ExitCode and a final
+line: OK when the mission ran to its end and the landing is confirmed by measurements
+(fresh motion capture within ``LANDED_HEIGHT_M`` of the ground, fresh attitude within
+``LANDED_TILT_RAD`` of level), FAILSAFE_LANDED when a failsafe ended it and the landing is
+confirmed, CRASHED when it is not (control lost), LINK_FAILED when the links never came up.
 Nothing here imports sympy or casadi.
 """
 from __future__ import annotations
 
+import math
 import time
 import warnings
 
 from .. import params as _params
+from ..exit_codes import ExitCode
 from ..sim.scenario import load as load_scenario
 from .config import load_fly_config
 from .flightlog import FlightRecorder, format_loop_stats, loop_stats
-from .runner import Runner
+from .runner import FAILSAFE, Runner
 
 #: Wall time allowed for the links to come up before the mission starts (s).
 STARTUP_S = 10.0
+#: A landing is confirmed when the measured position is within this height of failsafe.ground_z_m (m):
+#: the motors stop there, and the drop that follows (<= sqrt(2 g h) = 2.4 m/s) is one a landing gear
+#: takes (runtime/sitl/app.py judges touchdowns by the same numbers).
+LANDED_HEIGHT_M = 0.3
+#: ... and the measured roll and pitch within this of level (rad).
+LANDED_TILT_RAD = math.radians(30.0)
 
 
-def open_links(cfg, on_reject):
-    """(autopilot, mocap, servos) of a validated fly configuration; servos opened (raises naming the id)."""
+def open_links(cfg, on_reject, on_servo_fault=None):
+    """(autopilot, mocap, servos) of a validated fly configuration; servos opened (raises naming the id).
+
+    on_reject(link, reason, msg_type, src): each rejected packet ("autopilot" or "mocap");
+    on_servo_fault(servo_id, what, text): each failed servo read or write.
+    """
     from .autopilot import MavlinkAutopilot
     from .mavlink_link import load_signing_key, open_link
     from .mocap import MocapReceiver
@@ -42,7 +62,7 @@ def open_links(cfg, on_reject):
     autopilot = MavlinkAutopilot(ap_link, thrust_map, a["target_system"], a["target_component"])
     servos = _open_servos(lambda: ServoBus(s["port"], s["baud"], ids=s["ids"], zero_ticks=s["zero_ticks"],
                                            direction=s["direction"], read_every=s["read_every"],
-                                           latency_ms=s["latency_ms"]))
+                                           latency_ms=s["latency_ms"], on_fault=on_servo_fault))
     return autopilot, MocapReceiver(mocap_link), servos
 
 
@@ -65,7 +85,8 @@ def _open_servos(make, deadline_s=STARTUP_S):
 
 
 def fly(config_path, overrides=(), *, out=None, print_fn=print) -> dict:
-    """Fly the configuration; returns run.json's summary (loop statistics, counts). out overrides the config's."""
+    """Fly the configuration; returns run.json's summary (loop statistics, counts, ``outcome``: an ExitCode
+    name). out overrides the config's. Prints the loop statistics, then the outcome as the final line."""
     cfg = load_fly_config(config_path, overrides)
     with warnings.catch_warnings():
         warnings.simplefilter("ignore", _params.ParameterWarning)
@@ -73,26 +94,31 @@ def fly(config_path, overrides=(), *, out=None, print_fn=print) -> dict:
         scenario.controller_params(cfg[""]["law"])            # fail early, naming a bad parameter
     recorder = FlightRecorder(out or cfg[""]["out"], law=cfg[""]["law"], scenario_name=scenario.name,
                               T_max=cfg["autopilot"]["T_max"], nominal_period_s=1.0 / scenario.controller["rate_hz"])
-    rejected = {"count": 0}
+    rejected, servo_faults = recorder.tally("rejected"), recorder.tally("servo_fault")
 
     def on_reject(link, reason, msg_type, src):
-        rejected["count"] += 1
-        recorder.event("rejected", link=link, reason=reason, msg_type=msg_type, src=list(src))
+        rejected.note({"link": link, "reason": reason}, msg_type=msg_type, src=list(src))
+
+    def on_servo_fault(ident, what, text):
+        servo_faults.note({"servo": ident, "what": what}, text=text)
 
     links = None
     try:
-        links = open_links(cfg, on_reject)
+        links = open_links(cfg, on_reject, on_servo_fault)
         with warnings.catch_warnings():
             warnings.simplefilter("ignore", _params.ParameterWarning)
             runner = Runner(cfg, scenario, *links, recorder, log_event=recorder.event)
         budget = STARTUP_S + cfg[""]["duration_s"] + 60.0
-        out_stats = runner.run(budget)
+        out_stats = runner.run(budget, startup_s=STARTUP_S)
+        code, text = outcome(runner)
         stats = loop_stats(out_stats["periods"], out_stats["computes"], nominal_s=runner.dt)
-        summary = dict(stats, cycles=out_stats["cycles"], rejected_packets=rejected["count"],
-                       failsafe_bits=runner.failsafe, final_mode=runner.mode)
-        landed = runner.mode == "done" and runner.failsafe == 0
-        recorder.close(completed=landed, failure=None if landed else _failure(runner), summary=summary)
+        summary = dict(stats, cycles=out_stats["cycles"], rejected_packets=sum(rejected.totals.values()),
+                       rejected=_by_first_key(rejected.totals), servo_faults=_by_first_key(servo_faults.totals),
+                       failsafe_bits=runner.failsafe, final_mode=runner.mode, outcome=code.name)
+        recorder.close(completed=code is ExitCode.OK, failure=None if code is ExitCode.OK else text,
+                       summary=summary)
         print_fn(format_loop_stats(stats))
+        print_fn(f"fly: {code.name} (exit {int(code)}): {text}")
         return summary
     except BaseException:
         if not recorder.closed:
@@ -103,10 +129,56 @@ def fly(config_path, overrides=(), *, out=None, print_fn=print) -> dict:
             _close_links(*links)
 
 
+def outcome(runner) -> tuple[ExitCode, str]:
+    """The ExitCode of a flight whose loop ended, and a sentence saying why (module docstring)."""
+    if runner.t0 is None:
+        return ExitCode.LINK_FAILED, f"the links never came up ({_link_ages(runner)}); nothing flew"
+    landed, where = landing_confirmed(runner, runner.clock())
+    cause = _failure(runner)
+    if runner.mode == "done" and landed:
+        if runner.failsafe == 0:
+            return ExitCode.OK, f"mission completed and landed ({where})"
+        return ExitCode.FAILSAFE_LANDED, f"{cause} ended the mission; landed ({where})"
+    return ExitCode.CRASHED, f"control lost ({cause or 'stopped in ' + runner.mode}); landing not confirmed: {where}"
+
+
+def landing_confirmed(runner, now) -> tuple[bool, str]:
+    """(True, what was measured) when fresh measurements at monotonic time now (s) show the vehicle on
+    the ground (within LANDED_HEIGHT_M of failsafe.ground_z_m, LANDED_TILT_RAD of level); else (False, why)."""
+    cfg, mc, att = runner.cfg, runner.mocap.latest, runner.autopilot.attitude
+    if mc is None or now - mc.t_recv > cfg["mocap"]["timeout_ms"] * 1e-3:
+        return False, "no fresh motion capture"
+    height = float(mc.position[2]) - cfg["failsafe"]["ground_z_m"]
+    if abs(height) > LANDED_HEIGHT_M:
+        return False, f"measured {height:.2f} m above the ground"
+    if att is None or now - att.t > cfg["autopilot"]["attitude_timeout_s"]:
+        return False, f"measured {height:.2f} m above the ground but no fresh attitude"
+    tilt = math.degrees(max(abs(float(att.euler[0])), abs(float(att.euler[1]))))
+    if tilt > math.degrees(LANDED_TILT_RAD):
+        return False, f"tilted {tilt:.0f} deg at {height:.2f} m above the ground"
+    return True, f"measured {height:.2f} m above the ground, tilt {tilt:.0f} deg"
+
+
+def _link_ages(runner):
+    now = runner.clock()
+    mc, att = runner.mocap.latest, runner.autopilot.attitude
+    ages = {"autopilot": runner.autopilot.link_age(now), "attitude": math.inf if att is None else now - att.t,
+            "mocap": math.inf if mc is None else now - mc.t_recv}
+    return ", ".join(f"{k} {'never heard' if math.isinf(v) else f'last {v:.1f} s ago'}" for k, v in ages.items())
+
+
+def _by_first_key(totals):
+    """EventTally totals keyed ((k1, a), (k2, b)) -> {a: {b: count}} (JSON-safe keys)."""
+    out = {}
+    for ((_, a), (_, b)), n in totals.items():
+        out.setdefault(str(a), {})[str(b)] = n
+    return out
+
+
 def _failure(runner):
-    names = [k for k, bit in (("mocap", 1), ("heartbeat", 2), ("attitude", 4), ("servo", 8), ("controller", 16))
-             if runner.failsafe & bit]
-    return "failsafe:" + ",".join(names) if names else f"stopped in {runner.mode}"
+    """'failsafe:CAUSE[,CAUSE]' of the runner's failsafe bits, or None."""
+    names = [cause for cause, bit in FAILSAFE.items() if runner.failsafe & bit]
+    return "failsafe:" + ",".join(names) if names else None
 
 
 def _close_links(autopilot, mocap, servos):

@@ -42,7 +42,10 @@ Timing at 150 Hz (6.7 ms a cycle):
 Failures never raise out of the loop's calls once ``open()`` succeeded: a timeout or a
 corrupt status packet in ``poll_positions`` is counted in ``comm_failures[id]`` (the last
 good angles are returned), a port error in ``write_goals`` in ``write_failures``; the
-text of the newest is in ``last_error``. ``errors[id]`` is the error byte of the newest
+text of the newest is in ``last_error``. Each failure is also reported to the optional
+``on_fault(servo_id, what, text)`` callback (``what``: ``FAULTS``; servo_id 0 for the
+broadcast write), which ``tiltmrac fly`` turns into rate-limited ``servo_fault`` events
+with counts (corrupt bytes on the line show as ``corrupt`` or ``timeout`` reads). ``errors[id]`` is the error byte of the newest
 status packet from each servo (``error_names`` decodes it). ``open()`` raises
 ``ServoBusError`` naming the servo that does not answer.
 """
@@ -52,7 +55,7 @@ import math
 import time
 
 import numpy as np
-from dynamixel_sdk import COMM_SUCCESS, GroupSyncWrite, PacketHandler, PortHandler
+from dynamixel_sdk import COMM_RX_CORRUPT, COMM_RX_TIMEOUT, COMM_SUCCESS, GroupSyncWrite, PacketHandler, PortHandler
 
 ADDR_TORQUE_ENABLE = 24
 ADDR_GOAL_POSITION = 30
@@ -71,6 +74,13 @@ PING_TRIES = 3
 #: Protocol 1.0 status error byte, bit -> name (ROBOTIS e-manual).
 ERROR_BITS = {0: "input voltage", 1: "angle limit", 2: "overheating", 3: "range",
               4: "checksum", 5: "overload", 6: "instruction"}
+
+
+#: What a failed loop call reports to ``on_fault``: a status packet that fails its checks
+#: (corrupt bytes), no (complete) status packet in time, another read failure, the port
+#: raising, a failed sync write.
+FAULTS = ("corrupt", "timeout", "read", "port", "write")
+_READ_FAULTS = {COMM_RX_CORRUPT: "corrupt", COMM_RX_TIMEOUT: "timeout"}
 
 
 def error_names(bits: int) -> list[str]:
@@ -108,12 +118,13 @@ class ServoBus:
     ``zero_ticks``: tick at alpha = 0 per servo (scalar or (n,)); ``direction``: +1 or -1
     per servo (a servo mounted mirrored); ``limit_rad``: |alpha| clip (rad);
     ``read_every``: ``poll_positions`` reads on every read_every-th call;
-    ``latency_ms``: the adapter's latency timer, in the reply timeout (ms).
+    ``latency_ms``: the adapter's latency timer, in the reply timeout (ms);
+    ``on_fault(servo_id, what, text)``: called for each failed read or write (``FAULTS``).
     """
 
     def __init__(self, port: str, baud: int, ids=(1, 2, 3, 4), zero_ticks=512, direction=1,
                  limit_rad: float = DEFAULT_LIMIT_RAD, read_every: int = 1,
-                 latency_ms: float = 16.0):
+                 latency_ms: float = 16.0, on_fault=None):
         self.port_name, self.baud = str(port), int(baud)
         self.ids = tuple(int(i) for i in ids)
         n = len(self.ids)
@@ -124,6 +135,7 @@ class ServoBus:
         self.limit_rad = float(limit_rad)
         self.read_every = max(int(read_every), 1)
         self.latency_ms = float(latency_ms)
+        self.on_fault = on_fault
         self.errors: dict[int, int] = {i: 0 for i in self.ids}
         self.comm_failures: dict[int, int] = {i: 0 for i in self.ids}
         self.write_failures = 0
@@ -245,15 +257,20 @@ class ServoBus:
             result = self._sync.txPacket()
         except Exception as exc:  # noqa: BLE001 (serial.SerialException, OSError)
             self._port.is_using = False  # the SDK leaves it set when the write raises
-            self._write_failed(f"sync write: {exc}")
+            self._write_failed("port", f"sync write: {exc}")
             return ticks
         if result != COMM_SUCCESS:
-            self._write_failed(f"sync write: {self._ph.getTxRxResult(result)}")
+            self._write_failed("write", f"sync write: {self._ph.getTxRxResult(result)}")
         return ticks
 
-    def _write_failed(self, text: str) -> None:
+    def _write_failed(self, what: str, text: str) -> None:
         self.write_failures += 1
         self.last_error = text
+        self._fault(0, what, text)
+
+    def _fault(self, ident: int, what: str, text: str) -> None:
+        if self.on_fault is not None:
+            self.on_fault(ident, what, text)
 
     def poll_positions(self) -> np.ndarray:
         """Read one servo's present position (round robin); the newest tilts (n,) rad.
@@ -275,18 +292,20 @@ class ServoBus:
             ticks, result, error = self._ph.read2ByteTxRx(self._port, ident, ADDR_PRESENT_POSITION)
         except Exception as exc:  # noqa: BLE001 (port gone, short reply: never raise)
             self._port.is_using = False
-            self._read_failed(ident, f"servo id {ident}: read: {exc!r}")
+            self._read_failed(ident, "port", f"servo id {ident}: read: {exc!r}")
             return
         if result != COMM_SUCCESS:
-            self._read_failed(ident, f"servo id {ident}: {self._ph.getTxRxResult(result)}")
+            self._read_failed(ident, _READ_FAULTS.get(result, "read"),
+                              f"servo id {ident}: {self._ph.getTxRxResult(result)}")
             return
         self.errors[ident] = error
         self._alpha[k] = self.direction[k] * (ticks - self.zero_ticks[k]) * RAD_PER_TICK
         self.read_times[k] = time.monotonic()
 
-    def _read_failed(self, ident: int, text: str) -> None:
+    def _read_failed(self, ident: int, what: str, text: str) -> None:
         self.comm_failures[ident] += 1
         self.last_error = text
+        self._fault(ident, what, text)
 
     def _require_open(self) -> None:
         if self._sync is None:

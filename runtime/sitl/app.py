@@ -4,7 +4,16 @@ Opens the virtual autopilot (MAVLink 2 over UDP to the companion's autopilot por
 virtual ground station (ODOMETRY to its motion-capture port) and four virtual AX-12A on a
 pseudo-terminal (linked at --servo-link), prints the pty path, then runs the scenario's
 plant in real time (runtime/sitl/vehicle.py) for --duration seconds or until the vehicle
-crashes, and writes the plant's truth to --truth (NPZ).
+touches the ground, and writes the plant's truth to --truth (NPZ).
+
+Touchdown (``touchdown``): the ground is the simulator's, z = 0 (tr_sim.c ends a run
+there). The vehicle has landed when it reaches it no faster than a drop from the height
+at which ``tiltmrac fly`` confirms a landing (sqrt(2 g LANDED_HEIGHT_M), 2.4 m/s) and
+within LANDED_TILT_RAD of level; otherwise it crashed, as it did when the plant diverged.
+The run ends at touchdown (the plant models no ground contact). The final line
+``sitl: {...}`` holds ``outcome`` ("landed", "crashed", or "flying" / "held" when the
+duration ended first) and ``failure`` (null unless crashed); ``exit_code`` maps it:
+CRASHED for a crash, OK otherwise.
 
 Faults for tests and rehearsals (``--fault KIND@T[:ARG]``, repeatable; T in s since the
 companion's first thrust command, when the plant starts moving):
@@ -16,6 +25,7 @@ Nothing here imports sympy or casadi.
 from __future__ import annotations
 
 import json
+import math
 import sys
 import time
 import warnings
@@ -23,12 +33,16 @@ import warnings
 import numpy as np
 
 from .. import params as _params
+from ..exit_codes import ExitCode
+from ..flight.app import LANDED_HEIGHT_M, LANDED_TILT_RAD
 from ..sim.scenario import load as load_scenario
 
 DEFAULTS = dict(autopilot="udpout:127.0.0.1:14550", mocap="udpout:127.0.0.1:14551",
                 servo_link="/tmp/tiltmrac-servos")
 #: The virtual devices' MAVLink identities (docs/flying.md) and whom they accept.
 AUTOPILOT_ID, GROUND_ID, COMPANION_ID = (1, 1), (255, 190), (245, 191)
+#: The ground's height (m, inertial z): the simulator's (tr_sim.c's check_failure, "ground").
+GROUND_Z_M = 0.0
 
 
 def parse_fault(text: str):
@@ -115,6 +129,7 @@ def run(scenario_path, *, overrides=(), duration=None, autopilot_url=DEFAULTS["a
     with warnings.catch_warnings():
         warnings.simplefilter("ignore", _params.ParameterWarning)
         scenario = load_scenario(scenario_path, overrides)
+        scenario.controller_params()
     key = load_signing_key(signing_key) if signing_key else None
     ap_link = open_link(autopilot_url, source_system=AUTOPILOT_ID[0], source_component=AUTOPILOT_ID[1],
                         allowed=[COMPANION_ID], signing_key=key)
@@ -128,9 +143,9 @@ def run(scenario_path, *, overrides=(), duration=None, autopilot_url=DEFAULTS["a
         plan = Faults([parse_fault(f) if isinstance(f, str) else f for f in faults], vehicle, autopilot,
                       ground, servos)
         vehicle.ground = _GatedGround(ground, plan, vehicle)
-        periods = _loop(vehicle, plan, scenario.duration_s if duration is None else duration)
-        summary = {"periods": periods, "failure": vehicle.flight.failure, "faults": plan.log,
-                   "t_end": vehicle.t}
+        g = scenario.controller_params()["g"]
+        periods, verdict = _loop(vehicle, plan, scenario.duration_s if duration is None else duration, g)
+        summary = {"periods": periods, **verdict, "faults": plan.log, "t_end": vehicle.t}
         if truth:
             np.savez(truth, **vehicle.truth_arrays())
         print_fn("sitl: " + json.dumps(summary), flush=True)
@@ -144,11 +159,13 @@ def run(scenario_path, *, overrides=(), duration=None, autopilot_url=DEFAULTS["a
                 pass
 
 
-def _loop(vehicle, plan, duration):
-    """Real-time periods of the vehicle with the fault plan; returns the number of periods run."""
+def _loop(vehicle, plan, duration, g):
+    """Real-time periods of the vehicle with the fault plan until duration (s) or touchdown;
+    returns (periods run, the verdict: outcome, failure and, at touchdown, its speed and tilt)."""
     start = time.monotonic()
     k = 0
-    while k * vehicle.dt < duration and vehicle.flight.failure is None:
+    verdict = None
+    while k * vehicle.dt < duration and verdict is None:
         wait = start + k * vehicle.dt - time.monotonic()
         if wait > 0:
             time.sleep(wait)
@@ -156,8 +173,32 @@ def _loop(vehicle, plan, duration):
             plan.apply(plan.mission_time())
         vehicle.step(time.monotonic())
         k += 1
-    return k
+        verdict = touchdown(vehicle, g)
+    return k, verdict or {"outcome": "flying" if vehicle.started else "held", "failure": None}
+
+
+def touchdown(vehicle, g) -> dict | None:
+    """None while the vehicle flies (or is held); at touchdown or divergence the verdict (module docstring)."""
+    if vehicle.flight.failure is not None:
+        return {"outcome": "crashed", "failure": f"the plant {vehicle.flight.failure}"}
+    state = vehicle.flight.state
+    q, v = np.asarray(state["q"]), np.asarray(state["u"][:3])
+    if not vehicle.started or q[2] > GROUND_Z_M:
+        return None
+    speed, tilt = float(np.linalg.norm(v)), float(max(abs(q[3]), abs(q[4])))
+    speed_max = math.sqrt(2.0 * g * LANDED_HEIGHT_M)
+    facts = {"touchdown_speed_m_s": speed, "touchdown_tilt_deg": math.degrees(tilt)}
+    if speed <= speed_max and tilt <= LANDED_TILT_RAD:
+        return {"outcome": "landed", "failure": None, **facts}
+    return {"outcome": "crashed", **facts,
+            "failure": f"crashed: touched the ground at {speed:.2f} m/s (a landing is <= {speed_max:.2f}), "
+                       f"tilted {math.degrees(tilt):.0f} deg (<= {math.degrees(LANDED_TILT_RAD):.0f})"}
+
+
+def exit_code(summary) -> ExitCode:
+    """The ExitCode of a run's summary: CRASHED when it records a failure, else OK."""
+    return ExitCode.CRASHED if summary["failure"] is not None else ExitCode.OK
 
 
 if __name__ == "__main__":
-    sys.exit(run(sys.argv[1]) is None)
+    sys.exit(int(exit_code(run(sys.argv[1]))))
