@@ -131,7 +131,7 @@ def fly(config_path, overrides=(), *, out=None, print_fn=print) -> dict:
 
 def outcome(runner) -> tuple[ExitCode, str]:
     """The ExitCode of a flight whose loop ended, and a sentence saying why (module docstring)."""
-    if runner.t0 is None:
+    if runner.mode == "idle":
         return ExitCode.LINK_FAILED, f"the links never came up ({_link_ages(runner)}); nothing flew"
     landed, where = landing_confirmed(runner, runner.clock())
     cause = _failure(runner)

@@ -110,7 +110,7 @@ class Runner:
         start = self.clock()
         last = None
         k = 0
-        while self.mode != "done" and self.clock() - start < (max_s if self.t0 is not None else min(max_s, startup_s)):
+        while self.mode != "done" and self.clock() - start < (min(max_s, startup_s) if self.mode == "idle" else max_s):
             deadline = start + k * self.dt
             wait = deadline - self.clock()
             if wait > 0:

@@ -129,7 +129,7 @@ def run(scenario_path, *, overrides=(), duration=None, autopilot_url=DEFAULTS["a
     with warnings.catch_warnings():
         warnings.simplefilter("ignore", _params.ParameterWarning)
         scenario = load_scenario(scenario_path, overrides)
-        scenario.controller_params()
+        g = scenario.controller_params()["g"]                 # m/s^2, for the touchdown speed
     key = load_signing_key(signing_key) if signing_key else None
     ap_link = open_link(autopilot_url, source_system=AUTOPILOT_ID[0], source_component=AUTOPILOT_ID[1],
                         allowed=[COMPANION_ID], signing_key=key)
@@ -143,7 +143,6 @@ def run(scenario_path, *, overrides=(), duration=None, autopilot_url=DEFAULTS["a
         plan = Faults([parse_fault(f) if isinstance(f, str) else f for f in faults], vehicle, autopilot,
                       ground, servos)
         vehicle.ground = _GatedGround(ground, plan, vehicle)
-        g = scenario.controller_params()["g"]
         periods, verdict = _loop(vehicle, plan, scenario.duration_s if duration is None else duration, g)
         summary = {"periods": periods, **verdict, "faults": plan.log, "t_end": vehicle.t}
         if truth:
