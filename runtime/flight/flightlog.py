@@ -50,7 +50,8 @@ import numpy as np
 
 from ..sim import logio
 
-__all__ = ["FLIGHT_COLUMNS", "MODES", "STREAM", "EVENTS", "TALLY_PERIOD_S", "EventTally", "FlightRecorder", "recover", "read_stream",
+__all__ = ["FLIGHT_COLUMNS", "MODES", "STREAM", "EVENTS", "TALLY_PERIOD_S", "EventTally", "FlightRecorder", "recover",
+           "read_stream",
            "read_events", "loop_stats", "format_loop_stats"]
 
 #: The flight's columns after the simulator's: (name, dtype). mode: MODES code;

@@ -396,7 +396,8 @@ def screen(data: bytes, allowed: frozenset) -> tuple[str, int] | None:
     while off < n:
         magic = data[off]
         if magic == mavlink.PROTOCOL_MARKER_V2 and off + _V2_HEADER <= n:
-            size = _V2_HEADER + data[off + 1] + _CRC + (_SIGNATURE if data[off + 2] & mavlink.MAVLINK_IFLAG_SIGNED else 0)
+            signed = data[off + 2] & mavlink.MAVLINK_IFLAG_SIGNED
+            size = _V2_HEADER + data[off + 1] + _CRC + (_SIGNATURE if signed else 0)
             src = (data[off + 5], data[off + 6])
         elif magic == mavlink.PROTOCOL_MARKER_V1 and off + _V1_HEADER <= n:
             size = _V1_HEADER + data[off + 1] + _CRC

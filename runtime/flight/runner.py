@@ -106,7 +106,7 @@ class Runner:
 
     # ------------------------------------------------------------------ the loop
     def run(self, max_s: float, startup_s: float = float("inf")) -> dict:
-        """Fly until done (or max_s of wall time, or startup_s still idle: links not up); returns the loop statistics."""
+        """Fly until done, max_s of wall time, or startup_s still idle (links not up); returns the loop statistics."""
         start = self.clock()
         last = None
         k = 0

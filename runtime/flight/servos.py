@@ -45,9 +45,10 @@ good angles are returned), a port error in ``write_goals`` in ``write_failures``
 text of the newest is in ``last_error``. Each failure is also reported to the optional
 ``on_fault(servo_id, what, text)`` callback (``what``: ``FAULTS``; servo_id 0 for the
 broadcast write), which ``tiltmrac fly`` turns into rate-limited ``servo_fault`` events
-with counts (corrupt bytes on the line show as ``corrupt`` or ``timeout`` reads). ``errors[id]`` is the error byte of the newest
-status packet from each servo (``error_names`` decodes it). ``open()`` raises
-``ServoBusError`` naming the servo that does not answer.
+with counts (corrupt bytes on the line show as ``corrupt`` or ``timeout`` reads).
+``errors[id]`` is the error byte of the newest status packet from each servo
+(``error_names`` decodes it). ``open()`` raises ``ServoBusError`` naming the servo that
+does not answer.
 """
 from __future__ import annotations
 
