@@ -139,7 +139,8 @@ def outcome(runner) -> tuple[ExitCode, str]:
         if runner.failsafe == 0:
             return ExitCode.OK, f"mission completed and landed ({where})"
         return ExitCode.FAILSAFE_LANDED, f"{cause} ended the mission; landed ({where})"
-    return ExitCode.CRASHED, f"control lost ({cause or 'stopped in ' + runner.mode}); landing not confirmed: {where}"
+    why = cause or ("the landing ended" if runner.mode == "done" else f"the loop stopped in {runner.mode}")
+    return ExitCode.CRASHED, f"control lost ({why}); landing not confirmed: {where}"
 
 
 def landing_confirmed(runner, now) -> tuple[bool, str]:

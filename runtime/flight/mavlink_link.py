@@ -75,7 +75,7 @@ POLL_BUDGET_S = 2e-3
 #: packets in a flood but deliver them later than that; the kernel default holds 256.
 RCVBUF_BYTES = 512 << 10
 UDP_MAX = 65535
-_V2_HEADER, _V1_HEADER, _CRC, _SIGNATURE = 10, 6, 2, 13
+_CRC_BYTES = 2                          # the checksum after each packet's payload (pymavlink names no constant)
 _EPOCH_2015 = 1420070400                # MAVLink signing timestamps count 10 us from 2015-01-01 UTC
 _UNKNOWN_SRC = (-1, -1)
 
@@ -395,12 +395,13 @@ def screen(data: bytes, allowed: frozenset) -> tuple[str, int] | None:
     off, n, packets, ours = 0, len(data), 0, False
     while off < n:
         magic = data[off]
-        if magic == mavlink.PROTOCOL_MARKER_V2 and off + _V2_HEADER <= n:
+        if magic == mavlink.PROTOCOL_MARKER_V2 and off + mavlink.HEADER_LEN_V2 <= n:
             signed = data[off + 2] & mavlink.MAVLINK_IFLAG_SIGNED
-            size = _V2_HEADER + data[off + 1] + _CRC + (_SIGNATURE if signed else 0)
+            size = mavlink.HEADER_LEN_V2 + data[off + 1] + _CRC_BYTES + (
+                mavlink.MAVLINK_SIGNATURE_BLOCK_LEN if signed else 0)
             src = (data[off + 5], data[off + 6])
-        elif magic == mavlink.PROTOCOL_MARKER_V1 and off + _V1_HEADER <= n:
-            size = _V1_HEADER + data[off + 1] + _CRC
+        elif magic == mavlink.PROTOCOL_MARKER_V1 and off + mavlink.HEADER_LEN_V1 <= n:
+            size = mavlink.HEADER_LEN_V1 + data[off + 1] + _CRC_BYTES
             src = (data[off + 3], data[off + 4])
         else:
             return "bad_data", 1
