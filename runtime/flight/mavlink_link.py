@@ -66,14 +66,15 @@ REASONS = ("bad_crc", "bad_data", "unknown_message", "bad_signature", "stale_sig
            "foreign_source")
 KEY_BYTES = 32
 MAX_DATAGRAMS_PER_POLL = 512            # bounds one poll() under a flood
-#: Wall time one poll() may spend reading (s): at ~13 us of CPU per screened datagram a poll drains
-#: ~150 of them, ~23,000 a second at 150 Hz per link, and two links use 4 ms of the 6.7 ms period at most.
-POLL_BUDGET_S = 2e-3
-#: Receive buffer asked for (bytes; Linux doubles it, capped at net.core.rmem_max): ~1,260 small
-#: datagrams, a burst of which the polls drain in ~60 ms, so a genuine packet at the back of a full
-#: queue is still younger than autopilot.attitude_timeout_s (0.1 s). A bigger buffer would lose fewer
-#: packets in a flood but deliver them later than that; the kernel default holds 256.
-RCVBUF_BYTES = 512 << 10
+#: Wall time one poll() may spend reading (s): the two links take 2 ms of the 6.7 ms period at most,
+#: which leaves the control step its time under any flood. At 5-13 us of CPU per screened datagram
+#: (idle to loaded machine) a poll drains 75-200 of them: 11,000-30,000 a second per link at 150 Hz.
+POLL_BUDGET_S = 1e-3
+#: Receive buffer asked for (bytes; Linux doubles it, capped at net.core.rmem_max): ~630 small
+#: datagrams, which the polls drain in 20-55 ms, so a genuine packet at the back of a full queue is
+#: still well younger than autopilot.attitude_timeout_s (0.1 s). A bigger buffer would lose fewer
+#: packets in a flood but hand them over later than that; the kernel's default holds 256.
+RCVBUF_BYTES = 256 << 10
 UDP_MAX = 65535
 _CRC_BYTES = 2                          # the checksum after each packet's payload (pymavlink names no constant)
 _EPOCH_2015 = 1420070400                # MAVLink signing timestamps count 10 us from 2015-01-01 UTC
