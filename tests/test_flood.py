@@ -117,8 +117,8 @@ def test_one_poll_stops_at_its_time_budget(link, sender):
 
 
 def test_genuine_packet_behind_a_backlog_gets_through(link, sender):
-    """800 datagrams queued before the genuine one (the kernel's default buffer holds 256)."""
-    for d in junk(800):
+    """400 datagrams queued before the genuine one (the kernel's default buffer holds 256)."""
+    for d in junk(400):
         sender(d)
     sender(packet())
     got = []

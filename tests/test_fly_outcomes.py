@@ -149,6 +149,7 @@ def test_sitl_touchdown_tells_a_landing_from_a_crash():
     hard = sitl_app.touchdown(vehicle(-0.01, [0.0, 0.0, -4.4]), g)               # a fall from 1 m
     assert hard["outcome"] == "crashed" and "4.40 m/s" in hard["failure"]
     side = sitl_app.touchdown(vehicle(-0.01, [0.0, 0.0, -0.5], pitch=1.27), g)   # pitched 73 deg
+    assert "73 deg" in sitl_app.touchdown(vehicle(-0.01, [0.0, 0.0, -0.5], pitch=1.27 - 4 * math.pi), g)["failure"]
     assert side["outcome"] == "crashed" and "73 deg" in side["failure"]
     gone = sitl_app.touchdown(vehicle(1.0, [0.0, 0.0, 0.0], failure="diverged"), g)
     assert gone["outcome"] == "crashed" and "diverged" in gone["failure"]

@@ -10,8 +10,8 @@ DIR/flight.arrows (crash-safe), then log.parquet / run.json / metrics.json on cl
 
 The outcome (``outcome``, docs/flying.md, Exit codes) is told by an ExitCode and a final
 line: OK when the mission ran to its end and the landing is confirmed by measurements
-(fresh motion capture within ``LANDED_HEIGHT_M`` of the ground, fresh attitude within
-``LANDED_TILT_RAD`` of level), FAILSAFE_LANDED when a failsafe ended it and the landing is
+(fresh motion capture within ``LANDED_HEIGHT_M`` of the ground, fresh attitude tilted
+``LANDED_TILT_RAD`` at most), FAILSAFE_LANDED when a failsafe ended it and the landing is
 confirmed, CRASHED when it is not (control lost), LINK_FAILED when the links never came up.
 Nothing here imports sympy or casadi.
 """
@@ -34,7 +34,7 @@ STARTUP_S = 10.0
 #: the motors stop there, and the drop that follows (<= sqrt(2 g h) = 2.4 m/s) is one a landing gear
 #: takes (runtime/sitl/app.py judges touchdowns by the same numbers).
 LANDED_HEIGHT_M = 0.3
-#: ... and the measured roll and pitch within this of level (rad).
+#: ... and the body z axis within this angle of the vertical (rad; ``tilt_rad``).
 LANDED_TILT_RAD = math.radians(30.0)
 
 
@@ -145,7 +145,7 @@ def outcome(runner) -> tuple[ExitCode, str]:
 
 def landing_confirmed(runner, now) -> tuple[bool, str]:
     """(True, what was measured) when fresh measurements at monotonic time now (s) show the vehicle on
-    the ground (within LANDED_HEIGHT_M of failsafe.ground_z_m, LANDED_TILT_RAD of level); else (False, why)."""
+    the ground (within LANDED_HEIGHT_M of failsafe.ground_z_m, tilted LANDED_TILT_RAD at most); else (False, why)."""
     cfg, mc, att = runner.cfg, runner.mocap.latest, runner.autopilot.attitude
     if mc is None or now - mc.t_recv > cfg["mocap"]["timeout_ms"] * 1e-3:
         return False, "no fresh motion capture"
@@ -154,10 +154,16 @@ def landing_confirmed(runner, now) -> tuple[bool, str]:
         return False, f"measured {height:.2f} m above the ground"
     if att is None or now - att.t > cfg["autopilot"]["attitude_timeout_s"]:
         return False, f"measured {height:.2f} m above the ground but no fresh attitude"
-    tilt = math.degrees(max(abs(float(att.euler[0])), abs(float(att.euler[1]))))
+    tilt = math.degrees(tilt_rad(att.euler))
     if tilt > math.degrees(LANDED_TILT_RAD):
         return False, f"tilted {tilt:.0f} deg at {height:.2f} m above the ground"
     return True, f"measured {height:.2f} m above the ground, tilt {tilt:.0f} deg"
+
+
+def tilt_rad(euler) -> float:
+    """The angle (rad, 0..pi) between the body z axis and the vertical for euler = [phi, theta, psi]
+    (R = Rz Ry Rx: the body z axis has vertical component cos(phi) cos(theta)); any winding of the angles."""
+    return math.acos(max(-1.0, min(1.0, math.cos(float(euler[0])) * math.cos(float(euler[1])))))
 
 
 def _link_ages(runner):

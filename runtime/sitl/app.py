@@ -9,7 +9,7 @@ touches the ground, and writes the plant's truth to --truth (NPZ).
 Touchdown (``touchdown``): the ground is the simulator's, z = 0 (tr_sim.c ends a run
 there). The vehicle has landed when it reaches it no faster than a drop from the height
 at which ``tiltmrac fly`` confirms a landing (sqrt(2 g LANDED_HEIGHT_M), 2.4 m/s) and
-within LANDED_TILT_RAD of level; otherwise it crashed, as it did when the plant diverged.
+tilted LANDED_TILT_RAD at most (body z from the vertical); otherwise it crashed, as it did when the plant diverged.
 The run ends at touchdown (the plant models no ground contact). The final line
 ``sitl: {...}`` holds ``outcome`` ("landed", "crashed", or "flying" / "held" when the
 duration ended first) and ``failure`` (null unless crashed); ``exit_code`` maps it:
@@ -34,7 +34,7 @@ import numpy as np
 
 from .. import params as _params
 from ..exit_codes import ExitCode
-from ..flight.app import LANDED_HEIGHT_M, LANDED_TILT_RAD
+from ..flight.app import LANDED_HEIGHT_M, LANDED_TILT_RAD, tilt_rad
 from ..sim.scenario import load as load_scenario
 
 DEFAULTS = dict(autopilot="udpout:127.0.0.1:14550", mocap="udpout:127.0.0.1:14551",
@@ -184,7 +184,7 @@ def touchdown(vehicle, g) -> dict | None:
     q, v = np.asarray(state["q"]), np.asarray(state["u"][:3])
     if not vehicle.started or q[2] > GROUND_Z_M:
         return None
-    speed, tilt = float(np.linalg.norm(v)), float(max(abs(q[3]), abs(q[4])))
+    speed, tilt = float(np.linalg.norm(v)), tilt_rad(q[3:6])
     speed_max = math.sqrt(2.0 * g * LANDED_HEIGHT_M)
     facts = {"touchdown_speed_m_s": speed, "touchdown_tilt_deg": math.degrees(tilt)}
     if speed <= speed_max and tilt <= LANDED_TILT_RAD:
