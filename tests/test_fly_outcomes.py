@@ -205,3 +205,29 @@ def test_failsafe_flight_exits_failsafe_landed(tmp_path, capsys):
     events = read_events(out / EVENTS)
     assert any(e["kind"] == "servo_fault" and e["what"] in ("corrupt", "timeout") for e in events)
     assert sitl_summary["outcome"] == "landed" and sitl_summary["failure"] is None
+
+
+def test_a_late_ping_reply_at_open_is_retried_not_a_traceback(monkeypatch):
+    """The SDK's ping raises IndexError when a late reply to an earlier try answers its model read
+    (seen on a loaded machine); open() retries instead of crashing."""
+    from dynamixel_sdk import PacketHandler
+
+    from tiltmrac.runtime.flight import servos
+
+    calls = []
+
+    class LateReply(type(PacketHandler(1.0))):
+        def ping(self, port, dxl_id):
+            calls.append(dxl_id)
+            if len(calls) == 1:
+                raise IndexError("list index out of range")
+            return super().ping(port, dxl_id)
+
+    monkeypatch.setattr(servos, "PacketHandler", lambda version: LateReply())
+    virtual = VirtualServoBus().start()
+    try:
+        bus = ServoBus(virtual.port, 1_000_000, latency_ms=3.0).open()
+        bus.close()
+    finally:
+        virtual.stop()
+    assert calls[:2] == [1, 1] and set(calls) == {1, 2, 3, 4}

@@ -188,7 +188,13 @@ class ServoBus:
         """Model number of ``ident`` (None if it never answered) and the last failure's text."""
         why = ""
         for _ in range(PING_TRIES):
-            model, result, error = self._ph.ping(self._port, ident)
+            try:
+                model, result, error = self._ph.ping(self._port, ident)
+            except IndexError:          # the SDK indexes a status packet without the model number:
+                self._port.is_using = False     # a late reply to an earlier try answered the model read
+                self._port.clearPort()
+                why = "a status packet without the model number (a late reply)"
+                continue
             if result == COMM_SUCCESS:
                 self.errors[ident] = error
                 return model, ""
