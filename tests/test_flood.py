@@ -56,10 +56,16 @@ def sender(link):
 
 
 def drain_until(link, n_datagrams, timeout=5.0):
+    """Poll until n_datagrams were read or rejected (the socket filter's drops included)."""
     out, deadline = [], time.monotonic() + timeout
-    while link.datagrams < n_datagrams and time.monotonic() < deadline:
+    while sum(link.rejected.values()) + link.received < n_datagrams and time.monotonic() < deadline:
         out += link.poll()
     return out
+
+
+def foreign(n):
+    """n whole packets from a source the link does not accept: they pass the socket filter."""
+    return [packet(src=(9, 9))] * n
 
 
 # ------------------------------------------------------------------ the header screen
@@ -82,20 +88,30 @@ def test_screen_drops_what_is_not_whole_packets_or_not_ours():
 
 
 def test_junk_never_reaches_the_full_parse(link, sender):
-    """The screen drops random datagrams before pymavlink parses them (the parse costs ~10x the screen)."""
+    """The socket filter drops random datagrams in the kernel (counted as "dropped"), the screen the
+    few that pass it, before pymavlink parses them (the parse costs ~10x the screen)."""
     calls = []
     parse = link.mav.parse_char
     link.mav.parse_char = lambda data: calls.append(len(data)) or parse(data)
     for d in junk(300):
         sender(d)
     drain_until(link, 300)
-    assert link.datagrams == 300 and link.rejected["bad_data"] + link.rejected["foreign_source"] >= 299
-    assert len(calls) <= 2                                                 # at most a rare lucky header
+    assert link.transport.filtered
+    assert link.rejected["dropped"] >= 280 and link.datagrams <= 20                # never reached user space
+    assert sum(link.rejected.values()) == 300 and len(calls) <= 2                   # at most a rare lucky header
+
+
+def test_socket_filter_keeps_whole_packets_only(link, sender):
+    one = packet()
+    for d in (one[:-1], b"\xfd", b"\x00" * 40, one, one + packet(src=(9, 9)), packet(signed_key=bytes(32))):
+        sender(d)
+    got = drain_until(link, 6)
+    assert [m.get_type() for m in got] == ["HEARTBEAT"] * 3 and link.rejected["dropped"] == 3
 
 
 # ------------------------------------------------------------------ the drain budget
 def test_one_poll_reads_at_most_its_count_budget(link, sender):
-    for d in junk(200):
+    for d in foreign(200):
         sender(d)
     time.sleep(0.05)
     link.poll(budget_s=1.0, max_datagrams=50)
@@ -106,7 +122,7 @@ def test_one_poll_reads_at_most_its_count_budget(link, sender):
 
 def test_one_poll_stops_at_its_time_budget(link, sender):
     """A backlog bigger than one poll can read: the poll returns after its budget plus one datagram."""
-    for d in junk(MAX_DATAGRAMS_PER_POLL * 2):
+    for d in foreign(MAX_DATAGRAMS_PER_POLL * 2):
         sender(d)
     time.sleep(0.05)
     t = time.monotonic()
@@ -118,7 +134,7 @@ def test_one_poll_stops_at_its_time_budget(link, sender):
 
 def test_genuine_packet_behind_a_backlog_gets_through(link, sender):
     """400 datagrams queued before the genuine one (the kernel's default buffer holds 256)."""
-    for d in junk(400):
+    for d in foreign(400):
         sender(d)
     sender(packet())
     got = []

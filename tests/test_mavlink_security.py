@@ -57,13 +57,13 @@ class RawSender:
 
 
 class Recorder:
-    """on_reject callback that keeps (reason, msg_type, src)."""
+    """on_reject callback that keeps (reason, msg_type, src), once per packet reported."""
 
     def __init__(self):
         self.calls = []
 
-    def __call__(self, reason, msg_type, src):
-        self.calls.append((reason, msg_type, tuple(src)))
+    def __call__(self, reason, msg_type, src, count=1):
+        self.calls += [(reason, msg_type, tuple(src))] * count
 
 
 def drain(link, until, timeout=WAIT_S):
@@ -258,7 +258,7 @@ def test_truncated_and_garbage_datagrams_are_dropped(plain):
     s.raw(full[:-3])                                   # a packet cut short
     s.raw(b"\x00garbage")                              # no MAVLink start byte at all
     drain(link, lambda g, lk: rejected_total(lk) >= 2)
-    assert link.rejected["bad_data"] == 2
+    assert link.rejected["bad_data"] + link.rejected["dropped"] == 2       # "dropped": by the socket filter
     s.raw(full)                                        # the parser is clean again
     assert len(drain(link, lambda g, lk: g)) == 1
 

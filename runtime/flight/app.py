@@ -96,8 +96,8 @@ def fly(config_path, overrides=(), *, out=None, print_fn=print) -> dict:
                               T_max=cfg["autopilot"]["T_max"], nominal_period_s=1.0 / scenario.controller["rate_hz"])
     rejected, servo_faults = recorder.tally("rejected"), recorder.tally("servo_fault")
 
-    def on_reject(link, reason, msg_type, src):
-        rejected.note({"link": link, "reason": reason}, msg_type=msg_type, src=list(src))
+    def on_reject(link, reason, msg_type, src, count=1):
+        rejected.note({"link": link, "reason": reason}, count, msg_type=msg_type, src=list(src))
 
     def on_servo_fault(ident, what, text):
         servo_faults.note({"servo": ident, "what": what}, text=text)

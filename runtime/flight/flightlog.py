@@ -77,7 +77,7 @@ TALLY_PERIOD_S = 1.0
 class EventTally:
     """Rate-limited events with counts: at most one line per key per period_s.
 
-    ``note(key, **sample)`` counts one occurrence of key (a dict of JSON-safe fields,
+    ``note(key, n=1, **sample)`` counts n occurrences of key (a dict of JSON-safe fields,
     e.g. {"link": "mocap", "reason": "bad_data"}). The first occurrence of a key, and
     the first one at least period_s after that key's previous line, is written at once
     through emit(kind, **key, count=, total=, **sample): count is the occurrences since
@@ -94,12 +94,12 @@ class EventTally:
         self._last: dict = {}               # key tuple -> clock time of its last line
         self.totals: dict = {}              # key tuple -> count
 
-    def note(self, key: dict, **sample) -> None:
-        """Count one occurrence of key; write a line now when the key has none from the last period_s."""
+    def note(self, key: dict, n: int = 1, **sample) -> None:
+        """Count n occurrences of key; write a line now when the key has none from the last period_s."""
         k = tuple(key.items())
         with self._lock:
-            self.totals[k] = self.totals.get(k, 0) + 1
-            self._pending[k] = (self._pending.get(k, (0, None))[0] + 1, sample)
+            self.totals[k] = self.totals.get(k, 0) + n
+            self._pending[k] = (self._pending.get(k, (0, None))[0] + n, sample)
             last = self._last.get(k)
             if last is None or self.clock() - last >= self.period_s:
                 self._write(k)

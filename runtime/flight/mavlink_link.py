@@ -4,7 +4,8 @@
 ``MavlinkLink``: ``poll()`` drains the datagrams waiting (non-blocking, within a budget) and
 returns the accepted messages; ``send(msg)`` sends one built with ``link.mav.<name>_encode(...)``.
 
-Rules, each drop reported through ``on_reject(reason, msg_type, src)`` and counted in
+Rules, each drop reported through ``on_reject(reason, msg_type, src)`` (``count`` a 4th
+argument when more than one packet is reported at once) and counted in
 ``link.rejected[reason]``:
 
 - ``bad_crc``: the checksum does not match (pymavlink turns it into a BAD_DATA message);
@@ -14,12 +15,18 @@ Rules, each drop reported through ``on_reject(reason, msg_type, src)`` and count
 - ``bad_signature``: signed, but not with our key (only with a signing key);
 - ``stale_signature``: a correct signature whose timestamp does not advance (a replay);
 - ``unsigned``: no signature while ``require_signing``;
-- ``foreign_source``: a (system, component) not in ``allowed``.
+- ``foreign_source``: a (system, component) not in ``allowed``;
+- ``dropped``: datagrams the kernel dropped before the link read them: refused by the
+  socket filter (``socket_filter``: not starting with a whole MAVLink packet) or by a full
+  receive buffer; counted per poll and reported once with their number,
+  ``on_reject("dropped", "DROPPED", (-1, -1), n)``.
 
 Floods (docs/flying.md, Floods): one ``poll()`` reads at most ``MAX_DATAGRAMS_PER_POLL``
 datagrams and stops after ``POLL_BUDGET_S`` of wall time, so a flood cannot stall the
 loop; what is left waits in the socket's receive buffer (``RCVBUF_BYTES`` asked for; the
-kernel caps it at net.core.rmem_max) for the next poll. Each datagram is screened on its
+kernel caps it at net.core.rmem_max) for the next poll. On Linux a socket filter
+(``socket_filter``) drops, in the kernel, datagrams that do not start with a whole MAVLink
+packet, so random bytes never reach the queue. Each datagram that does is screened on its
 header bytes before pymavlink parses it (``screen``): it must be a whole number of
 MAVLink packets (start byte, length and signature flag adding up to the datagram's size),
 at least one of them from an ``allowed`` (system, component); anything else is dropped
@@ -62,8 +69,10 @@ from typing import Callable, Iterable
 
 from pymavlink.dialects.v20 import common as mavlink
 
+from . import socket_filter
+
 REASONS = ("bad_crc", "bad_data", "unknown_message", "bad_signature", "stale_signature", "unsigned",
-           "foreign_source")
+           "foreign_source", "dropped")
 KEY_BYTES = 32
 MAX_DATAGRAMS_PER_POLL = 512            # bounds one poll() under a flood
 #: Wall time one poll() may spend reading (s): the two links take 2 ms of the 6.7 ms period at most,
@@ -204,6 +213,7 @@ class _UdpTransport:
         try:
             self.sock.setsockopt(socket.SOL_SOCKET, socket.SO_RCVBUF, RCVBUF_BYTES)
             self.rcvbuf = self.sock.getsockopt(socket.SOL_SOCKET, socket.SO_RCVBUF)   # what the kernel gave
+            self.filtered = socket_filter.attach(self.sock)  # before bind: no datagram skips the filter
             if ep.mode == "udpin":
                 self.sock.bind((ep.host, ep.port))
             else:
@@ -215,6 +225,15 @@ class _UdpTransport:
         os.set_inheritable(self.sock.fileno(), False)
         self.peer: tuple | None = None if ep.mode == "udpin" else (ep.host, ep.port)
         self.unsent = 0                              # packets dropped: no peer yet, or refused
+        self._drops_seen = 0
+
+    def new_drops(self) -> int:
+        """Datagrams the kernel dropped since the last call (its socket filter, or a full buffer)."""
+        total = socket_filter.dropped(self.sock)
+        if total is None:
+            return 0
+        n, self._drops_seen = total - self._drops_seen, total
+        return n
 
     @property
     def address(self) -> tuple:
@@ -302,6 +321,9 @@ class MavlinkLink:
                 out.extend(accepted)
         else:
             self.budget_hits += 1
+        drops = self.transport.new_drops()
+        if drops:
+            self._count("dropped", "DROPPED", _UNKNOWN_SRC, drops)
         self.received += len(out)
         return out
 
@@ -372,10 +394,10 @@ class MavlinkLink:
         msg_type, src = _describe_raw(buf)
         self._count(reason, msg_type, src)
 
-    def _count(self, reason: str, msg_type: str, src: tuple) -> None:
-        self.rejected[reason] += 1
+    def _count(self, reason: str, msg_type: str, src: tuple, n: int = 1) -> None:
+        self.rejected[reason] += n
         if self.on_reject is not None:
-            self.on_reject(reason, msg_type, src)
+            self.on_reject(reason, msg_type, src) if n == 1 else self.on_reject(reason, msg_type, src, n)
 
     def _reset_parser(self) -> None:
         self.mav.buf = bytearray()
