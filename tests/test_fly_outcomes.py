@@ -199,7 +199,7 @@ def test_failsafe_flight_exits_failsafe_landed(tmp_path, capsys):
         sitl_summary, _ = sitl.finish()
     finally:
         sitl.kill()
-    last = capsys.readouterr().out.strip().splitlines()[-1]
+    last = (capsys.readouterr().out.strip().splitlines() or [""])[-1]
     assert code is ExitCode.FAILSAFE_LANDED, last
     assert last.startswith("fly: FAILSAFE_LANDED (exit 3): failsafe:SERVO_ERROR")
     events = read_events(out / EVENTS)
