@@ -7,7 +7,7 @@ kernel runs it on every datagram before queueing it, and drops the datagram unle
 - the datagram is at least as long as that first packet: header + payload length byte +
   checksum (+ the 13 signature bytes when the MAVLink 2 signed flag is set).
 
-So a flood of random bytes (which passes about one time in 200) never reaches the
+So a flood of random bytes (which passes about one time in 300) never reaches the
 receive queue: it costs the loop no CPU and cannot push the genuine sender's packets out
 of the queue or behind a backlog. Everything else (whole packets, sources, CRC,
 signature) is still checked in user space (``mavlink_link.screen`` and the parse).
