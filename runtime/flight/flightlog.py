@@ -70,7 +70,7 @@ _META = b"tiltmrac.flight"
 _EOS = b"\xff\xff\xff\xff\x00\x00\x00\x00"
 _INT32 = (-2 ** 31, 2 ** 31)
 _CAPACITY = 1024                    # rows buffered at most before a batch is written anyway
-#: s between two lines of one EventTally key at most once a second (the first one is written at once).
+#: s: an EventTally key writes one line per period at most (its first occurrence at once).
 TALLY_PERIOD_S = 1.0
 
 

@@ -9,8 +9,8 @@ touches the ground, and writes the plant's truth to --truth (NPZ).
 Touchdown (``touchdown``): the ground is the simulator's, z = 0 (tr_sim.c ends a run
 there). The vehicle has landed when it reaches it no faster than a drop from the height
 at which ``tiltmrac fly`` confirms a landing (sqrt(2 g LANDED_HEIGHT_M), 2.4 m/s) and
-tilted LANDED_TILT_RAD at most (body z from the vertical); otherwise it crashed, as it did when the plant diverged.
-The run ends at touchdown (the plant models no ground contact). The final line
+tilted LANDED_TILT_RAD at most (body z from the vertical); otherwise it crashed, as it
+did when the plant diverged. The run ends at touchdown (the plant models no ground contact). The final line
 ``sitl: {...}`` holds ``outcome`` ("landed", "crashed", or "flying" / "held" when the
 duration ended first) and ``failure`` (null unless crashed); ``exit_code`` maps it:
 CRASHED for a crash, OK otherwise.
