@@ -169,8 +169,7 @@ def test_cli_sitl_returns_crashed_for_a_crash(monkeypatch):
 def test_corrupt_bytes_on_the_servo_bus_are_reported():
     virtual = VirtualServoBus().start()
     faults = []
-    bus = ServoBus(virtual.port, 1_000_000, latency_ms=3.0,
-                   on_fault=lambda ident, what, text: faults.append((ident, what)))
+    bus = ServoBus(virtual.port, 1_000_000, on_fault=lambda ident, what, text: faults.append((ident, what)))
     try:
         bus.open()
         for _ in range(4):
@@ -226,7 +225,7 @@ def test_a_late_ping_reply_at_open_is_retried_not_a_traceback(monkeypatch):
     monkeypatch.setattr(servos, "PacketHandler", lambda version: LateReply())
     virtual = VirtualServoBus().start()
     try:
-        bus = ServoBus(virtual.port, 1_000_000, latency_ms=3.0).open()
+        bus = ServoBus(virtual.port, 1_000_000).open()            # the SDK's 34 ms reply timeout: load-proof
         bus.close()
     finally:
         virtual.stop()
