@@ -23,6 +23,7 @@ import warnings
 
 from .. import params as _params
 from ..exit_codes import ExitCode
+from ..sim.logio import check_out_dir, claim_out_dir
 from ..sim.scenario import load as load_scenario
 from .config import load_fly_config
 from .flightlog import FlightRecorder, format_loop_stats, loop_stats
@@ -84,27 +85,46 @@ def _open_servos(make, deadline_s=STARTUP_S):
         time.sleep(0.1)
 
 
-def fly(config_path, overrides=(), *, out=None, print_fn=print) -> dict:
+def fly(config_path, overrides=(), *, out=None, force=False, print_fn=print) -> dict:
     """Fly the configuration; returns run.json's summary (loop statistics, counts, ``outcome``: an ExitCode
-    name). out overrides the config's. Prints the loop statistics, then the outcome as the final line."""
+    name). out overrides the config's. Prints the loop statistics, then the outcome as the final line.
+
+    The run directory must be new or empty unless force (logio.check_out_dir, checked
+    before any link opens); it is created only once the links are up, so a flight that
+    never starts leaves the file system as it was.
+    """
     cfg = load_fly_config(config_path, overrides)
     with warnings.catch_warnings():
         warnings.simplefilter("ignore", _params.ParameterWarning)
         scenario = load_scenario(cfg[""]["mission"])
         scenario.controller_params(cfg[""]["law"])            # fail early, naming a bad parameter
-    recorder = FlightRecorder(out or cfg[""]["out"], law=cfg[""]["law"], scenario_name=scenario.name,
-                              T_max=cfg["autopilot"]["T_max"], nominal_period_s=1.0 / scenario.controller["rate_hz"])
-    rejected, servo_faults = recorder.tally("rejected"), recorder.tally("servo_fault")
+    out_dir = check_out_dir(cfg[""]["out"] if out is None else out, force=force,
+                            what="--out" if out is not None else f"{config_path}: 'out'")
+    recorder, before = None, []                   # (tally, key, n, sample) of the link start-up, for the log
+    tallies = {}
+
+    def note(kind, key, n=1, **sample):
+        if recorder is None:
+            before.append((kind, key, n, sample))
+        else:
+            tallies[kind].note(key, n, **sample)
 
     def on_reject(link, reason, msg_type, src, count=1):
-        rejected.note({"link": link, "reason": reason}, count, msg_type=msg_type, src=list(src))
+        note("rejected", {"link": link, "reason": reason}, count, msg_type=msg_type, src=list(src))
 
     def on_servo_fault(ident, what, text):
-        servo_faults.note({"servo": ident, "what": what}, text=text)
+        note("servo_fault", {"servo": ident, "what": what}, text=text)
 
     links = None
     try:
         links = open_links(cfg, on_reject, on_servo_fault)
+        recorder = FlightRecorder(claim_out_dir(out_dir, force=force), law=cfg[""]["law"],
+                                  scenario_name=scenario.name, T_max=cfg["autopilot"]["T_max"],
+                                  nominal_period_s=1.0 / scenario.controller["rate_hz"])
+        tallies.update(rejected=recorder.tally("rejected"), servo_fault=recorder.tally("servo_fault"))
+        rejected, servo_faults = tallies["rejected"], tallies["servo_fault"]
+        for kind, key, n, sample in before:
+            tallies[kind].note(key, n, **sample)
         with warnings.catch_warnings():
             warnings.simplefilter("ignore", _params.ParameterWarning)
             runner = Runner(cfg, scenario, *links, recorder, log_event=recorder.event)
@@ -121,7 +141,7 @@ def fly(config_path, overrides=(), *, out=None, print_fn=print) -> dict:
         print_fn(f"fly: {code.name} (exit {int(code)}): {text}")
         return summary
     except BaseException:
-        if not recorder.closed:
+        if recorder is not None and not recorder.closed:
             recorder.close(completed=False, failure="interrupted", summary={})
         raise
     finally:
