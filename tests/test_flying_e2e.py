@@ -143,21 +143,116 @@ def test_sitl_and_fly_agree_with_simulate(sitl_factory, tmp_path):
     assert sitl_summary["failure"] is None
 
 
-def test_mocap_drop_lands_blind_and_keeps_the_log(sitl_factory, tmp_path):
-    """0.3 s without ODOMETRY at t = 4 s: MOCAP_STALE, a blind landing, every row up to it kept."""
-    sitl = sitl_factory(14.0, faults=["mocap-drop@4.0:0.3"])
+def read_events(out):
+    return [json.loads(x) for x in (Path(out) / "events.jsonl").read_text().splitlines()]
+
+
+def end_reason(events):
+    """The reason of the last mode change to done ('landed', 'landing unconfirmed', a failsafe's cause)."""
+    return [e for e in events if e["kind"] == "mode" and e["new"] == "done"][-1].get("reason")
+
+
+def assert_completed_through_the_jerk(summary, sitl_summary, truth, c, duration_s):
+    """The mission flown to its end and landed (a measured touch-down), the plant never crashed,
+    the rope went taut (~10.1 s) while the vehicle flew, h stayed positive, the loop near 150 Hz."""
+    assert summary["final_mode"] == "done" and summary["failsafe_bits"] == 0
+    assert sitl_summary["failure"] is None
+    fl = flying_rows(c)
+    assert c["t"][fl][-1] > duration_s - 0.1
+    assert np.all(c["h"][fl] > 0)
+    taut = truth["t"][np.argmax(truth["rope_tension"] > 0)]
+    assert 9.8 < taut < 10.5
+    assert 140.0 < summary["rate_hz"] < 155.0
+
+
+def test_mocap_drop_with_the_rope_taut_recovers_and_lands_on_fresh_data(sitl_factory, tmp_path):
+    """0.3 s without ODOMETRY at t = 10.6 s, the rope taut and jerking the cart: MOCAP_STALE, a blind
+    phase on the held position; once motion capture is fresh again for MOCAP_FRESH_SAMPLES samples
+    the vehicle lands from its measured position and the touch-down is measured (not a timer's:
+    before, the held z stayed 1.000 while the flight was declared landed). Every cycle is logged."""
+    sitl = sitl_factory(24.0, faults=["mocap-drop@10.6:0.3"])
     out = tmp_path / "flight"
-    summary = app.fly(CONFIG, sitl.fly_overrides(duration_s=8.0), out=str(out), print_fn=lambda *a: None)
-    sitl.finish()
+    summary = app.fly(CONFIG, sitl.fly_overrides(duration_s=14.0), out=str(out), print_fn=lambda *a: None)
+    sitl_summary, truth = sitl.finish()
     log, _ = read_run(out)
     c = {**log.columns, **log.extra}
-    assert summary["failsafe_bits"] & 1
     first = np.argmax(c["failsafe"] & 1 > 0)
-    assert 3.9 < c["t"][first] < 4.6
+    assert 10.6 < c["t"][first] < 10.9
     assert np.all(np.diff(c["t"][c["mode"] >= 2]) > 0)        # every cycle logged, in order, before and after
-    assert np.all(c["mode"][first:] >= 3)                      # landing (failsafe) from then on
-    events = [json.loads(x) for x in (out / "events.jsonl").read_text().splitlines()]
-    assert any(e.get("cause") == "MOCAP_STALE" for e in events)
+    events = read_events(out)
+    trip = [e for e in events if e.get("cause") == "MOCAP_STALE"]
+    back = [e for e in events if e["kind"] == "mocap_recovered"]
+    assert len(trip) == 1 and len(back) == 1
+    assert 0.2 < back[0]["t"] - trip[0]["t"] < 0.5              # the drop, less the timeout, plus N fresh samples
+    blind = (truth["t"] >= trip[0]["t"]) & (truth["t"] <= back[0]["t"])
+    assert truth["t"][np.argmax(truth["rope_tension"] > 0)] < trip[0]["t"]      # taut before the drop ...
+    assert truth["rope_tension"][blind].max() > 0                              # ... and pulling while blind
+    after = c["t"] > back[0]["t"]
+    assert np.all(c["mode"][after] >= 4)                       # failsafe landing, then done: no resumed mission
+    assert np.all(np.isfinite(c["q_z"][after & (c["mode"] == 4)]))
+    pitch = np.degrees(np.abs(truth["q"][(truth["t"] > 10.0) & (truth["t"] < c["t"][-1]), 4]))
+    assert pitch.max() < 30.0
+    assert sitl_summary["failure"] is None and np.all(c["h"][c["mode"] >= 2] > 0)
+    assert summary["final_mode"] == "done" and summary["failsafe_bits"] == 1
+    assert end_reason(events) == "landed"
+    assert c["q_z"][-2] < 0.1 + 0.0                             # measured on the ground (ground_z_m = 0)
+
+
+def test_full_readme_mission_through_the_rope_jerk(sitl_factory, tmp_path):
+    """The README's flight as written (30 s of the mission, then the landing) through the rope's
+    jerk at ~10.1 s: it completes, lands on a measured touch-down, and its metrics are numbers."""
+    sitl = sitl_factory(40.0)
+    out = tmp_path / "flight"
+    summary = app.fly(CONFIG, sitl.fly_overrides(), out=str(out), print_fn=lambda *a: None)
+    sitl_summary, truth = sitl.finish()
+    log, _ = read_run(out)
+    c = {**log.columns, **log.extra}
+    assert_completed_through_the_jerk(summary, sitl_summary, truth, c, 30.0)
+    assert end_reason(read_events(out)) == "landed"
+    m = json.loads((out / "metrics.json").read_text())
+    norms_and_extremes = [k for k in m if k.endswith(("_L2", "_Linf", "_L2_deg", "_Linf_deg")) or k in ("h_min", "t_taut_s")]
+    assert "pos_err_L2" in norms_and_extremes
+    nulls = sorted(k for k in norms_and_extremes if m[k] is None)
+    assert not nulls, f"null metrics of a completed flight: {nulls}"
+
+
+@pytest.fixture
+def stress_ng():
+    """stress-ng from Debian (tools/ensure-stress-ng.sh installs it); skips, saying why, if it cannot."""
+    setup = subprocess.run(["bash", str(ROOT / "tools" / "ensure-stress-ng.sh")], capture_output=True, text=True,
+                           timeout=600)
+    if setup.returncode != 0:
+        pytest.skip(f"stress-ng is missing and could not be installed: {setup.stderr.strip()[-400:]}")
+    procs = []
+
+    def start(cpus, seconds):
+        p = subprocess.Popen([setup.stdout.strip(), "--cpu", str(cpus), "--timeout", f"{int(seconds)}s", "--quiet"],
+                             stdin=subprocess.DEVNULL, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+        procs.append(p)
+        return p
+    yield start
+    for p in procs:
+        if p.poll() is None:
+            p.kill()
+        p.wait()
+
+
+def test_flight_under_one_core_of_cpu_load(sitl_factory, stress_ng, tmp_path):
+    """With `stress-ng --cpu 1` busy for the whole flight (bounded by its own --timeout), 14 s of the
+    mission through the rope's jerk complete and land: the loop and the plant ask for real-time
+    priority and the plant catches up late wake-ups (docs/flying.md, "Real time under load")."""
+    load = stress_ng(1, 40)
+    time.sleep(0.5)
+    sitl = sitl_factory(24.0)
+    out = tmp_path / "flight"
+    summary = app.fly(CONFIG, sitl.fly_overrides(duration_s=14.0), out=str(out), print_fn=lambda *a: None)
+    sitl_summary, truth = sitl.finish()
+    assert load.poll() is None                                  # the load was on until the end
+    log, _ = read_run(out)
+    c = {**log.columns, **log.extra}
+    assert_completed_through_the_jerk(summary, sitl_summary, truth, c, 14.0)
+    assert end_reason(read_events(out)) == "landed"
+    assert sitl_summary["timing"]["lost_periods"] == 0
 
 
 def test_servo_overload_and_corrupt_bytes(sitl_factory, tmp_path):

@@ -33,10 +33,11 @@ class FakeAutopilot:
 class FakeMocap:
     def __init__(self):
         self.latest, self.on = None, True
+        self.position, self.velocity = np.array([0.0, 0.0, 1.0]), np.zeros(3)
 
     def update(self, now):
         if self.on:
-            self.latest = MocapSample(now, int(now * 1e6), np.array([0.0, 0.0, 1.0]), np.zeros(3))
+            self.latest = MocapSample(now, int(now * 1e6), self.position.copy(), self.velocity.copy())
 
 
 class FakeServos:
@@ -84,12 +85,20 @@ def failsafes(rec):
     return [info["cause"] for kind, info in rec.events if kind == "failsafe"]
 
 
+def follow_reference(r, mc):
+    """A fake vehicle that tracks the runner's position reference exactly (for the landing's measurements)."""
+    def each(now):
+        if r.landing_from is not None:
+            mc.position, mc.velocity = r.ref.r.copy(), r.ref.r_dot.copy()
+    return each
+
+
 def test_flies_the_mission_then_lands_and_stops():
     r, (ap, mc, sv), rec = runner(duration_s=1.0)
-    fly_for(r, 6.0)
+    fly_for(r, 6.0, each=follow_reference(r, mc))
     modes = [row["mode"] for row in rec.rows]
     assert modes[0] == MODE["armed"] and MODE["flying"] in modes and MODE["landing"] in modes
-    assert r.mode == "done" and r.failsafe == 0
+    assert r.mode == "done" and r.failsafe == 0 and r.landed_confirmed
     assert np.all(ap.sent[-1] == 0.0)                       # motors stopped after the landing
 
 
@@ -97,7 +106,7 @@ def test_stale_mocap_lands_blind_on_the_held_position():
     r, (ap, mc, sv), rec = runner(duration_s=10.0)
     t = fly_for(r, 1.0)
     mc.on = False
-    fly_for(r, 0.3, t0=t)
+    fly_for(r, 1.0, t0=t)                                  # past the blind phase's hold (BLIND_HOLD_S)
     assert failsafes(rec) == ["MOCAP_STALE"] and r.mode == "failsafe"
     assert r.held_position is not None and r.ref.r_dot[2] < 0      # descending from where it was
 

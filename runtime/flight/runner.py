@@ -22,11 +22,28 @@ Failsafes, each logged as an event and a bit of ``failsafe``:
 
 | cause | trigger | action |
 |---|---|---|
-| MOCAP_STALE | newest position older than mocap.timeout_ms | land blind: the position is held at the last sample (velocity 0) and the reference descends from it at land_rate; the landing continues even if motion capture returns |
+| MOCAP_STALE | newest position older than mocap.timeout_ms | blind: the position is held at the last sample (velocity 0), the reference holds it for BLIND_HOLD_S, then descends from it at land_rate (a blind landing); once MOCAP_FRESH_SAMPLES new samples in a row are fresh again, the held position is released and the vehicle lands on fresh data: the landing starts again from the measured position |
 | HEARTBEAT_LOST | no HEARTBEAT for autopilot.heartbeat_timeout_s | nothing can reach the motors: stop commanding, tilts to 0, done |
 | ATTITUDE_STALE | no ATTITUDE for autopilot.attitude_timeout_s | as HEARTBEAT_LOST |
 | SERVO_ERROR | an error bit of servos.error_mask, or a failed read in more than servos.max_comm_failures cycles in a row | land: the reference descends from the current position, tilts keep being commanded |
 | CONTROLLER | an error status (TR_ERR_*) failsafe.controller_errors times in a row, or h <= 0 for failsafe.h_violation_s | land |
+
+Landing is judged from measurements, never by a timer alone: a landing ends ``landed`` when the
+measured position (fresh motion capture, not a held one) has been within LAND_Z_M of
+failsafe.ground_z_m with a vertical speed below LAND_VZ_M_S for LAND_CONFIRM_S in a row
+(``landed_confirmed``). A landing that cannot be confirmed (the reference reached the ground
+LAND_TIMEOUT_S ago, e.g. a blind landing whose motion capture never came back) stops the
+motors and ends ``landing unconfirmed``: ``landed_confirmed`` stays False.
+
+Deadline policy (``run``): cycle k is due at start + k dt on the monotonic clock. A cycle that
+ends after the next deadline is an overrun: the next cycle starts at once and the schedule
+moves with it (the following cycles a period apart); the deadlines missed meanwhile are
+skipped, not run back to back (a burst of cycles on stale inputs helps no one). The
+controller is given the measured time of each cycle; ``timing`` counts overruns, skipped
+periods and the worst period. The
+loop asks for real-time priority (``raise_priority``: SCHED_FIFO, else a lower nice value,
+else unchanged, logged as the ``priority`` event) so that other work on the companion
+computer cannot starve it.
 
 A non-finite command never reaches a link: the controller's own guarantee is checked again
 before sending, and a failed check sends the hover trim instead and raises CONTROLLER.
@@ -34,6 +51,7 @@ Nothing here imports sympy or casadi.
 """
 from __future__ import annotations
 
+import os
 import time
 from dataclasses import dataclass, field
 
@@ -48,6 +66,66 @@ from .flightlog import MODES
 
 MODE = MODES                        # the state machine's codes in the log's ``mode`` column
 FAILSAFE = {"MOCAP_STALE": 1, "HEARTBEAT_LOST": 2, "ATTITUDE_STALE": 4, "SERVO_ERROR": 8, "CONTROLLER": 16}
+
+#: New, fresh motion-capture samples in a row that end a blind phase (0.1 s at 150 Hz): one
+#: sample could be a straggler of a failing link; ten say it is back.
+MOCAP_FRESH_SAMPLES = 15
+#: A blind phase holds the last position this long before its blind landing descends (s):
+#: short dropouts end before it, and descending on a frozen height only adds an error to undo.
+BLIND_HOLD_S = 0.5
+#: Landed: measured z within this of failsafe.ground_z_m (m) ...
+LAND_Z_M = 0.1
+#: ... with |vertical speed| below this (m/s; the landings descend at 0.3 m/s) ...
+LAND_VZ_M_S = 0.5
+#: ... for this long in a row (s).
+LAND_CONFIRM_S = 0.1
+#: A landing whose reference reached the ground this long ago without a measured touch-down
+#: stops the motors and ends unconfirmed (s).
+LAND_TIMEOUT_S = 3.0
+#: SCHED_FIFO priority asked for by the control loop and the SITL vehicle's threads (1..99;
+#: low, so kernel threads still come first).
+RT_PRIORITY = 10
+#: The nice value asked for where SCHED_FIFO is not permitted.
+NICE = -10
+
+
+def scheduling() -> tuple:
+    """The calling thread's (policy, priority, nice), for ``restore_scheduling``."""
+    try:
+        return os.sched_getscheduler(0), os.sched_getparam(0).sched_priority, os.getpriority(os.PRIO_PROCESS, 0)
+    except (OSError, AttributeError):
+        return None
+
+
+def restore_scheduling(saved) -> None:
+    """Put the calling thread back to ``saved`` (from ``scheduling``); never raises."""
+    if saved is None:
+        return
+    policy, priority, nice = saved
+    try:
+        os.sched_setscheduler(0, policy, os.sched_param(priority))
+        os.setpriority(os.PRIO_PROCESS, 0, nice)
+    except (OSError, AttributeError):
+        pass
+
+
+def raise_priority(priority: int = RT_PRIORITY) -> str:
+    """Give the calling thread real-time scheduling where the system permits it.
+
+    Tries SCHED_FIFO at ``priority``, else the nice value NICE, else leaves the thread as it
+    is; never raises. Returns what it got: "SCHED_FIFO 10", "nice -10" or "unchanged (why)".
+    Processes started from the thread afterwards inherit it (``restore_scheduling`` undoes it).
+    """
+    try:
+        os.sched_setscheduler(0, os.SCHED_FIFO, os.sched_param(priority))
+        return f"SCHED_FIFO {priority}"
+    except (OSError, AttributeError) as err:
+        why = str(err)
+    try:
+        os.setpriority(os.PRIO_PROCESS, 0, NICE)       # on Linux, 0 is the calling thread
+        return f"nice {NICE}"
+    except (OSError, AttributeError) as err:
+        return f"unchanged ({why}; {err})"
 
 
 @dataclass
@@ -89,7 +167,17 @@ class Runner:
         self.meas, self.ref = tiltmrac.Measurement(), tiltmrac.Reference()
         self.tilts = TiltFeedback()
         self.mode = "idle"
-        self.failsafe = 0
+        self.failsafe = 0                   # failsafe bits active now (MOCAP_STALE clears on recovery)
+        self.failsafe_seen = 0              # every bit tripped during the flight
+        self.end_reason = None              # why the loop reached "done"
+        self.landed_confirmed = False       # a touch-down measured (see the module docstring)
+        self.land_ok_since = None           # monotonic s since the measurements say "on the ground"
+        self.blind_since = None             # monotonic s the blind phase began
+        self.fresh_mocap = 0                # new fresh mocap samples in a row
+        self.last_mocap_usec = None
+        self.last_cycle = None              # monotonic s of the last cycle (the motor model's dt)
+        self.priority = None
+        self.timing = {"overruns": 0, "skipped_periods": 0, "worst_period_s": 0.0}
         self.t0 = None                      # monotonic time the mission started
         self.landing_from = None            # (t, position (3,)) where a landing began
         self.held_position = None           # position held by the blind landing
@@ -105,14 +193,29 @@ class Runner:
         self.prev_pos = None
 
     # ------------------------------------------------------------------ the loop
-    def run(self, max_s: float) -> dict:
-        """Fly until done (or max_s of wall time); returns the loop statistics."""
+    def run(self, max_s: float, priority: bool = True) -> dict:
+        """Fly until done (or max_s of wall time); returns the loop statistics.
+
+        The deadline policy of the module docstring; priority: ask for real-time scheduling
+        first. Returns cycles, periods (s, between cycle starts), computes (s per cycle) and
+        ``timing`` (overruns, skipped_periods, worst_period_s), also logged as the
+        ``loop_timing`` event.
+        """
+        saved = scheduling()
+        if priority:
+            self.priority = raise_priority()
+            self.event("priority", got=self.priority)
+        try:
+            return self._loop(max_s)
+        finally:
+            restore_scheduling(saved)        # the caller gets its thread back as it gave it
+
+    def _loop(self, max_s):
         start = self.clock()
-        last = None
+        anchor, last = start, None
         k = 0
         while self.mode != "done" and self.clock() - start < max_s:
-            deadline = start + k * self.dt
-            wait = deadline - self.clock()
+            wait = anchor + k * self.dt - self.clock()
             if wait > 0:
                 self.sleep(wait)
             now = self.clock()
@@ -120,9 +223,26 @@ class Runner:
                 self.periods.append(now - last)
             last = now
             self.cycle(now)
-            self.computes.append(self.clock() - now)
+            end = self.clock()
+            self.computes.append(end - now)
             k += 1
-        return {"cycles": k, "periods": np.array(self.periods), "computes": np.array(self.computes)}
+            anchor = self._after_overrun(anchor, k, end)
+        tm = self.timing
+        tm["worst_period_s"] = float(max(self.periods, default=0.0))
+        self.event("loop_timing", cycles=k, priority=self.priority, **tm)
+        return {"cycles": k, "periods": np.array(self.periods), "computes": np.array(self.computes),
+                "timing": dict(tm)}
+
+    def _after_overrun(self, anchor, k, end):
+        """The schedule's anchor (s) after a cycle that ended at ``end`` with cycle k due at
+        anchor + k dt: unchanged in time; after an overrun, moved so that cycle k is due at
+        once and the next ones a period apart (the deadlines missed are skipped and counted)."""
+        late = end - (anchor + k * self.dt)
+        if late <= 0:
+            return anchor
+        self.timing["overruns"] += 1
+        self.timing["skipped_periods"] += int(late / self.dt)
+        return end - k * self.dt
 
     def cycle(self, now: float) -> None:
         """One control cycle at monotonic time now (s)."""
@@ -132,12 +252,14 @@ class Runner:
             self.autopilot.send_heartbeat()             # the companion's own 1 Hz HEARTBEAT
             self.next_heartbeat = now + 1.0
         self.tilts.update(now, self.servos.poll_positions())
+        self._count_fresh_mocap(now)
         self._check_failsafes(now)
         self._advance_mode(now)
         row = self._base_row(now)
         if self.mode in ("armed", "flying", "landing") or (self.mode == "failsafe" and self.landing_from):
             self._control(now, row)
         self.recorder.append(row)
+        self.last_cycle = now
 
     # ------------------------------------------------------------------ failsafes and modes
     def _ages(self, now):
@@ -159,12 +281,33 @@ class Runner:
             return
         if mocap_age > self.cfg["mocap"]["timeout_ms"] * 1e-3:
             self._trip("MOCAP_STALE", now, age_s=mocap_age)
+        elif self.held_position is not None and self.fresh_mocap >= MOCAP_FRESH_SAMPLES:
+            self._recover_mocap(now)
         bits = self._servo_bits()
         total = sum(getattr(self.servos, "comm_failures", {}).values())
         self.comm_streak = self.comm_streak + 1 if total > self.comm_fail_seen else 0
         self.comm_fail_seen = total
         if bits or self.comm_streak > self.cfg["servos"]["max_comm_failures"]:
             self._trip("SERVO_ERROR", now, bits=bits, failed_reads_in_row=self.comm_streak)
+
+    def _count_fresh_mocap(self, now):
+        """Count new motion-capture samples in a row that are fresh (age within mocap.timeout_ms)."""
+        mc = self.mocap.latest
+        if mc is None or now - mc.t_recv > self.cfg["mocap"]["timeout_ms"] * 1e-3:
+            self.fresh_mocap = 0
+        elif mc.t_usec != self.last_mocap_usec:
+            self.fresh_mocap += 1
+        self.last_mocap_usec = None if mc is None else mc.t_usec
+
+    def _recover_mocap(self, now):
+        """End a blind phase on fresh data: release the held position and land from the measured
+        one. The mission does not resume: a vehicle whose position fix failed once lands, as an
+        autopilot's position-loss failsafe does, but it lands seeing where it is."""
+        self.held_position = None
+        self.landing_from = (now, self._position())
+        self.land_ok_since = None
+        self.event("mocap_recovered", t=self._t(now), fresh_samples=self.fresh_mocap, blind_s=now - self.blind_since,
+                   lands_from=[round(float(x), 4) for x in self.landing_from[1]])
 
     def _servo_bits(self):
         mask = sum(1 << ERROR_BITS.index(n) for n in self.cfg["servos"]["error_mask"])
@@ -175,13 +318,16 @@ class Runner:
         if self.failsafe & bit:
             return
         self.failsafe |= bit
+        self.failsafe_seen |= bit
         self.event("failsafe", cause=cause, t=self._t(now), mode=self.mode, **info)
         if cause in ("HEARTBEAT_LOST", "ATTITUDE_STALE"):
-            self._set_mode("done", now, reason=cause)
-            self._stop_actuators()
+            self._finish(now, cause)
             return
         if cause == "MOCAP_STALE":
             self.held_position = self._position()
+            self.land_ok_since, self.blind_since = None, now
+            if self.landing_from is None:
+                self.landing_from = (now + BLIND_HOLD_S, self.held_position.copy())
         self._begin_landing(now, failsafe=True)
 
     def _advance_mode(self, now):
@@ -193,9 +339,33 @@ class Runner:
         elif self.mode == "flying" and self._t(now) >= self.cfg[""]["duration_s"]:
             self._begin_landing(now, failsafe=False)
         elif self.mode in ("landing", "failsafe") and self.landing_from is not None:
-            if self._landing_ref(now)[0][2] <= self.cfg["failsafe"]["ground_z_m"] + 0.05:
-                self._stop_actuators()
-                self._set_mode("done", now, reason="landed")
+            self._judge_landing(now)
+
+    def _judge_landing(self, now):
+        """End a landing on a measured touch-down, or unconfirmed LAND_TIMEOUT_S after its
+        reference reached the ground (see the module docstring)."""
+        f = self.cfg["failsafe"]
+        mc = self.mocap.latest
+        on_ground = (self.held_position is None and mc is not None
+                     and abs(mc.position[2] - f["ground_z_m"]) <= LAND_Z_M and abs(self._velocity()[2]) <= LAND_VZ_M_S)
+        if not on_ground:
+            self.land_ok_since = None
+        elif self.land_ok_since is None:
+            self.land_ok_since = now
+        if on_ground and now - self.land_ok_since >= LAND_CONFIRM_S - 1e-9:
+            self.landed_confirmed = True
+            self._finish(now, "landed")
+            return
+        t_land, p0 = self.landing_from
+        t_ground = t_land + max(p0[2] - f["ground_z_m"], 0.0) / f["land_rate_m_s"]
+        if now - t_ground >= LAND_TIMEOUT_S:
+            self._finish(now, "landing unconfirmed")
+
+    def _finish(self, now, reason):
+        """Stop the motors and the tilts, and end the flight (mode done) for ``reason``."""
+        self._stop_actuators()
+        self.end_reason = reason
+        self._set_mode("done", now, reason=reason)
 
     def _links_ready(self, now):
         mocap_age, att_age, hb_age = self._ages(now)
@@ -222,6 +392,7 @@ class Runner:
 
     # ------------------------------------------------------------------ the control step
     def _t(self, now):
+        """s since the mission started (the log's t)."""
         return 0.0 if self.t0 is None else now - self.t0
 
     def _position(self):
@@ -242,11 +413,13 @@ class Runner:
         return np.zeros(3)
 
     def _landing_ref(self, now):
+        """Position (3,) m and velocity (3,) m/s of a landing: p0 held until t_land, then a
+        descent at land_rate to the ground."""
         t_land, p0 = self.landing_from
-        z = max(p0[2] - self.cfg["failsafe"]["land_rate_m_s"] * (now - t_land), self.cfg["failsafe"]["ground_z_m"])
-        r = np.array([p0[0], p0[1], z])
-        v = np.array([0.0, 0.0, -self.cfg["failsafe"]["land_rate_m_s"] if z > self.cfg["failsafe"]["ground_z_m"] else 0.0])
-        return r, v
+        f = self.cfg["failsafe"]
+        z = max(p0[2] - f["land_rate_m_s"] * max(now - t_land, 0.0), f["ground_z_m"])
+        descending = now > t_land and z > f["ground_z_m"]
+        return np.array([p0[0], p0[1], z]), np.array([0.0, 0.0, -f["land_rate_m_s"] if descending else 0.0])
 
     def _reference(self, now):
         if self.landing_from is not None:
@@ -268,7 +441,8 @@ class Runner:
         m.q[:], m.qdot[:], m.alpha[:], m.alpha_dot[:] = q, qdot, alpha, alpha_dot
         m.Omega[:] = 0.0
         tau = self.cfg["autopilot"]["motor_time_constant_s"]
-        self.T_est += (1.0 - np.exp(-self.dt / tau)) * (self.T_cmd - self.T_est)
+        dt = self.dt if self.last_cycle is None else min(max(now - self.last_cycle, 0.0), 1.0)   # the measured period
+        self.T_est += (1.0 - np.exp(-dt / tau)) * (self.T_cmd - self.T_est)
         m.Omega_dot[:] = SPIN_SIGNS * np.sqrt(np.maximum(self.T_est, 0.0) / self.params["k"])
         r = self._reference(now)
         self.ref.r[:], self.ref.r_dot[:], self.ref.r_ddot[:] = r["r"], r["r_dot"], r["r_ddot"]

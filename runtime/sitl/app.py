@@ -130,7 +130,7 @@ def run(scenario_path, *, overrides=(), duration=None, autopilot_url=DEFAULTS["a
         vehicle.ground = _GatedGround(ground, plan, vehicle)
         periods = _loop(vehicle, plan, scenario.duration_s if duration is None else duration)
         summary = {"periods": periods, "failure": vehicle.flight.failure, "faults": plan.log,
-                   "t_end": vehicle.t}
+                   "t_end": vehicle.t, "timing": vehicle.timing}
         if truth:
             np.savez(truth, **vehicle.truth_arrays())
         print_fn("sitl: " + json.dumps(summary), flush=True)
@@ -145,18 +145,12 @@ def run(scenario_path, *, overrides=(), duration=None, autopilot_url=DEFAULTS["a
 
 
 def _loop(vehicle, plan, duration):
-    """Real-time periods of the vehicle with the fault plan; returns the number of periods run."""
-    start = time.monotonic()
-    k = 0
-    while k * vehicle.dt < duration and vehicle.flight.failure is None:
-        wait = start + k * vehicle.dt - time.monotonic()
-        if wait > 0:
-            time.sleep(wait)
+    """Real-time periods of the vehicle with the fault plan (the vehicle's own clock, which
+    catches up late wake-ups: runtime/sitl/vehicle.py); returns the number of periods run."""
+    def faults():
         if vehicle.started:
             plan.apply(plan.mission_time())
-        vehicle.step(time.monotonic())
-        k += 1
-    return k
+    return vehicle.run(duration, before_step=faults)
 
 
 if __name__ == "__main__":

@@ -38,18 +38,26 @@ plant's servo model does that).
 
 Thread-safe (one lock around the tables and the fault settings), and bounded in time:
 the thread sleeps in ``select`` with a timeout and wakes on a pipe for ``stop()``.
+
+Real servos answer in hardware whatever the computer is doing, so the answering thread asks
+for real-time priority above the plant's and the companion's loop (``priority`` records
+what it got) and the interpreter's switch interval is shortened while a bus runs: a busy
+machine must not turn into lost servo replies that the real bus would not have.
 """
 from __future__ import annotations
 
 import errno
 import os
 import select
+import sys
 import termios
 import threading
 import time
 import tty
 
 import numpy as np
+
+from ..flight.runner import RT_PRIORITY, raise_priority
 
 HEADER = b"\xff\xff"
 BROADCAST_ID = 0xFE
@@ -67,6 +75,10 @@ READ_ONLY = frozenset([0, 1, 2, ADDR_ID, *range(36, 47)])
 PARTIAL_TIMEOUT_S = 0.01
 #: The thread's select timeout when idle (s); bounds how late it sees ``stop()``.
 IDLE_TIMEOUT_S = 0.1
+#: The interpreter's thread switch interval while a bus runs (s; Python's default is 5 ms). The
+#: bus thread shares the interpreter lock with the plant: a request that arrives while the plant
+#: computes waits for the lock up to this long, and the companion's reply timeout is ~8 ms.
+SWITCH_INTERVAL_S = 0.0005
 
 
 def checksum(body: bytes) -> int:
@@ -138,6 +150,7 @@ class VirtualServoBus:
         self._wake_r = self._wake_w = None
         self._slave_path = None
         self._link = None
+        self.priority = None       # the answering thread's scheduling (runtime.flight.runner.raise_priority)
         self.packets_received = 0  # instruction packets parsed (any id, good or bad checksum)
         self.replies_sent = 0
         self.replies_dropped = 0
@@ -155,6 +168,7 @@ class VirtualServoBus:
         if link is not None:
             self._make_link(link)
         self._stop.clear()
+        sys.setswitchinterval(SWITCH_INTERVAL_S)
         self._thread = threading.Thread(target=self._serve, name="virtual-ax12a", daemon=True)
         self._thread.start()
         return self
@@ -233,6 +247,7 @@ class VirtualServoBus:
 
     # -- the thread --------------------------------------------------------------------
     def _serve(self) -> None:
+        self.priority = raise_priority(RT_PRIORITY + 1)
         buf = bytearray()
         while not self._stop.is_set():
             timeout = PARTIAL_TIMEOUT_S if buf else IDLE_TIMEOUT_S

@@ -33,6 +33,7 @@ import numpy as np
 from tiltmrac import kernels
 
 from .. import params as _params
+from ..flight.runner import raise_priority
 from ..flight.servos import RAD_PER_TICK, TICKS_MAX
 from ..sim.flight import reference_rows, servo_offsets, sim_config
 
@@ -40,6 +41,10 @@ from ..sim.flight import reference_rows, servo_offsets, sim_config
 ZERO_TICKS = 512
 #: After this long without a command the virtual autopilot idles the motors (s).
 COMMAND_TIMEOUT_S = 0.5
+#: The most control periods the plant integrates in one wake-up to catch up with the wall
+#: clock (10 periods = 67 ms at 150 Hz). A stall longer than that is not caught up: the
+#: plant's time then falls behind the wall by the excess, and the periods are counted as lost.
+MAX_CATCH_UP = 10
 
 
 class SitlVehicle:
@@ -72,10 +77,18 @@ class SitlVehicle:
         self.goal = np.zeros(4)
         self.started = False                 # the plant moves from the companion's first command on
         self.t_start = None                  # s, sensor-clock time of that command
+        self.timing = {"late_wakeups": 0, "caught_up_periods": 0, "lost_periods": 0, "max_behind_periods": 0}
 
     # ------------------------------------------------------------------ one period
-    def step(self, now: float) -> None:
+    def step(self, now: float, report: bool = True, t_wall: float | None = None) -> None:
         """Advance the plant by one control period and exchange everything with the companion.
+
+        now: s, the wall clock (monotonic) at this wake-up. t_wall: s on the same clock, when
+        this period fell due (default now); a motion-capture sample taken in this
+        period leaves the ground station the scenario's delay after it. report: send the
+        autopilot's ATTITUDE and the servos' present positions (a period caught up after a
+        late wake-up leaves that to the last period of the burst: only the newest state
+        matters to the companion, and a burst of stale ATTITUDE would only flood its link).
 
         Until the companion's first thrust command the plant waits where the scenario starts
         it (a vehicle held at its start pose, as on a stand), while the sensors already report,
@@ -86,9 +99,10 @@ class SitlVehicle:
             self.flight.hold(self.T_ss, self.goal, self.substeps)
         self.t += self.dt
         state = self.flight.state
-        self._send_autopilot(now, state)
-        self._feed_servos(state)
-        self._mocap(now, state)
+        if report:
+            self._send_autopilot(now, state)
+            self._feed_servos(state)
+        self._mocap(now, state, now if t_wall is None else t_wall)
         if self.started:
             self._record(state)
 
@@ -115,12 +129,12 @@ class SitlVehicle:
         ticks = np.clip(np.rint(state["alpha"] / RAD_PER_TICK) + ZERO_TICKS, 0, TICKS_MAX).astype(int)
         self.servos.set_present_ticks(ticks)
 
-    def _mocap(self, now, state):
+    def _mocap(self, now, state, t_wall):
         se = self.scenario.sensors
         period = 1.0 / se["mocap_rate_hz"]
         while self.next_mocap <= self.t + 1e-9:
             p = state["q"][:3] + se["position_noise_m"] * self.rng.standard_normal(3)
-            self.mocap_queue.append((self.next_mocap, now + se["delay_s"], p))
+            self.mocap_queue.append((self.next_mocap, t_wall + se["delay_s"], p))
             self.next_mocap += period
         while self.mocap_queue and self.mocap_queue[0][1] <= now:
             t_s, _, p = self.mocap_queue.popleft()
@@ -138,18 +152,58 @@ class SitlVehicle:
         tr["rope_tension"].append(self.flight.rope_tension())
 
     # ------------------------------------------------------------------ the loop
-    def run(self, duration: float, clock=time.monotonic, sleep=time.sleep) -> int:
-        """Step in real time for ``duration`` s (wall); returns the periods run. Stops on a crash."""
+    def run(self, duration: float, clock=time.monotonic, sleep=time.sleep, before_step=None,
+            priority: bool = True) -> int:
+        """Step in real time for ``duration`` s (wall); returns the periods run. Stops on a crash.
+
+        The plant keeps its own clock: period k is due at start + k dt of wall time, and a
+        wake-up that comes late (a busy machine) integrates every period that fell due since
+        the last one, in the same fixed steps, so a late wake-up does not slow the physics
+        down. At most MAX_CATCH_UP periods are integrated per wake-up; beyond that the plant
+        skips the excess wall time (``timing["lost_periods"]``). ``self.timing`` counts the
+        late wake-ups (due > 1 period), the periods caught up, the periods lost and the worst
+        backlog. before_step(): called before every period (the fault plan). priority: ask
+        for real-time scheduling for this thread (``raise_priority``: a vehicle's physics
+        never waits for a busy computer), recorded in ``timing["priority"]``.
+        """
+        if priority:
+            self.timing["priority"] = self._raise_priority()
         start = clock()
+        n_total = int(round(duration / self.dt))
         k = 0
-        while k * self.dt < duration and self.flight.failure is None:
-            deadline = start + k * self.dt
-            delay = deadline - clock()
-            if delay > 0:
-                sleep(delay)
-            self.step(clock())
-            k += 1
+        while k < n_total and self.flight.failure is None:
+            wait = start + k * self.dt - clock()
+            if wait > 0:
+                sleep(wait)
+            now = clock()
+            due = min(int((now - start) / self.dt) + 1, n_total)     # periods whose start has passed
+            behind = max(due - k, 1)
+            if behind > MAX_CATCH_UP:
+                start += (behind - MAX_CATCH_UP) * self.dt               # the excess is not caught up
+                self.timing["lost_periods"] += behind - MAX_CATCH_UP
+                behind = MAX_CATCH_UP
+            self._count_late(behind)
+            for j in range(behind):
+                if self.flight.failure is not None:
+                    break
+                if before_step is not None:
+                    before_step()
+                self.step(now, report=j == behind - 1, t_wall=start + k * self.dt)
+                k += 1
         return k
+
+    def _raise_priority(self):
+        """The plant's thread at RT_PRIORITY (the servo bus's thread raises its own, above it)."""
+        got = raise_priority()
+        bus = getattr(self.servos, "priority", None)
+        return got if bus is None else f"{got}; servo bus {bus}"
+
+    def _count_late(self, behind):
+        tm = self.timing
+        tm["max_behind_periods"] = max(tm["max_behind_periods"], behind)
+        if behind > 1:
+            tm["late_wakeups"] += 1
+            tm["caught_up_periods"] += behind - 1
 
     def truth_arrays(self) -> dict:
         """The plant's truth per period since the first command: t (N,) s, q (N, 6), alpha (N, 4), T (N, 4), cart (N, 2), rope_tension (N,)."""
