@@ -35,3 +35,9 @@ bench-plant-step: $(STAMPS)/build
 ## bench-campaign: 1000 flights through Dask's LocalCluster; flights/s with 1 and 2 workers
 bench-campaign: $(STAMPS)/build
 	$(PY) benchmarks/campaign_bench.py
+
+.PHONY: bench-flight-load
+FLIGHT_LOAD_N ?= 10
+## bench-flight-load: FLIGHT_LOAD_N README flights (sitl + fly) with no load, 1 and 2 cores of stress-ng; completion rates
+bench-flight-load: $(STAMPS)/build
+	$(PY) benchmarks/flight_load_study.py --n $(FLIGHT_LOAD_N)

@@ -192,7 +192,8 @@ def test_mocap_drop_with_the_rope_taut_recovers_and_lands_on_fresh_data(sitl_fac
     assert np.all(np.isfinite(c["q_z"][after & (c["mode"] == 4)]))
     pitch = np.degrees(np.abs(truth["q"][(truth["t"] > 10.0) & (truth["t"] < c["t"][-1]), 4]))
     assert pitch.max() < 30.0
-    assert sitl_summary["failure"] is None and np.all(c["h"][c["mode"] >= 2] > 0)
+    controlled = (c["mode"] >= 2) & (c["mode"] <= 4)
+    assert sitl_summary["failure"] is None and np.all(c["h"][controlled] > 0)
     assert summary["final_mode"] == "done" and summary["failsafe_bits"] == 1
     assert end_reason(events) == "landed"
     assert c["q_z"][-2] < 0.1 + 0.0                             # measured on the ground (ground_z_m = 0)

@@ -29,9 +29,9 @@ class FakeClock:
 
 
 def test_a_late_cycle_skips_the_missed_deadlines_instead_of_bunching():
-    """A 105 ms stall inside one cycle: the next cycle runs at once, the 14 deadlines it missed are
-    skipped (not 15 cycles back to back), the schedule goes on a period apart from there, and the
-    overrun is counted."""
+    """A 105 ms stall inside one cycle (15.75 periods): the 15 deadlines it missed are skipped (not
+    run back to back), the next cycle starts on the grid a quarter period later, the schedule goes
+    on a period apart from there, and the overrun is counted."""
     r, (ap, mc, sv), rec = runner(duration_s=2.0)
     clock = FakeClock()
     r.clock, r.sleep = clock, clock.sleep
@@ -46,10 +46,10 @@ def test_a_late_cycle_skips_the_missed_deadlines_instead_of_bunching():
     r.cycle = timed_cycle
     r.run(1.0, priority=False)
     gaps = np.diff(starts)
-    assert r.timing["overruns"] == 1 and r.timing["skipped_periods"] == 14
+    assert r.timing["overruns"] == 1 and r.timing["skipped_periods"] == 15
     assert np.sum(gaps < 0.5 * r.dt) == 0                 # no cycles bunched after the stall
-    assert gaps[99] == pytest.approx(0.105) and np.allclose(gaps[100:], r.dt)
-    assert r.timing["worst_period_s"] == pytest.approx(0.105)
+    assert gaps[99] == pytest.approx(16 * r.dt) and np.allclose(gaps[100:], r.dt)
+    assert r.timing["worst_period_s"] == pytest.approx(16 * r.dt)
     events = [info for kind, info in rec.events if kind == "loop_timing"]
     assert events and events[0]["overruns"] == 1
 

@@ -36,9 +36,10 @@ LAND_TIMEOUT_S ago, e.g. a blind landing whose motion capture never came back) s
 motors and ends ``landing unconfirmed``: ``landed_confirmed`` stays False.
 
 Deadline policy (``run``): cycle k is due at start + k dt on the monotonic clock. A cycle that
-ends after the next deadline is an overrun: the next cycle starts at once and the schedule
-moves with it (the following cycles a period apart); the deadlines missed meanwhile are
-skipped, not run back to back (a burst of cycles on stale inputs helps no one). The
+ends after the next deadline is an overrun: the next cycle starts at once if that deadline
+passed at most half a period ago, else at the first deadline on the grid not more than half
+a period ago; the deadlines between are skipped, not run back to back (a burst of cycles on
+stale inputs helps no one), so cycles start at least half a period apart. The
 controller is given the measured time of each cycle; ``timing`` counts overruns, skipped
 periods and the worst period. The
 loop asks for real-time priority (``raise_priority``: SCHED_FIFO, else a lower nice value,
@@ -51,6 +52,7 @@ Nothing here imports sympy or casadi.
 """
 from __future__ import annotations
 
+import math
 import os
 import time
 from dataclasses import dataclass, field
@@ -89,40 +91,41 @@ RT_PRIORITY = 10
 NICE = -10
 
 
-def scheduling() -> tuple:
-    """The calling thread's (policy, priority, nice), for ``restore_scheduling``."""
+def scheduling(tid: int = 0) -> tuple | None:
+    """Thread tid's (native id; 0 = the calling thread) (policy, priority, nice), for ``restore_scheduling``."""
     try:
-        return os.sched_getscheduler(0), os.sched_getparam(0).sched_priority, os.getpriority(os.PRIO_PROCESS, 0)
+        return os.sched_getscheduler(tid), os.sched_getparam(tid).sched_priority, os.getpriority(os.PRIO_PROCESS, tid)
     except (OSError, AttributeError):
         return None
 
 
-def restore_scheduling(saved) -> None:
-    """Put the calling thread back to ``saved`` (from ``scheduling``); never raises."""
+def restore_scheduling(saved, tid: int = 0) -> None:
+    """Put thread tid back to ``saved`` (from ``scheduling``); never raises."""
     if saved is None:
         return
     policy, priority, nice = saved
     try:
-        os.sched_setscheduler(0, policy, os.sched_param(priority))
-        os.setpriority(os.PRIO_PROCESS, 0, nice)
+        os.sched_setscheduler(tid, policy, os.sched_param(priority))
+        os.setpriority(os.PRIO_PROCESS, tid, nice)
     except (OSError, AttributeError):
         pass
 
 
-def raise_priority(priority: int = RT_PRIORITY) -> str:
-    """Give the calling thread real-time scheduling where the system permits it.
+def raise_priority(priority: int = RT_PRIORITY, tid: int = 0) -> str:
+    """Give thread tid (native id; 0 = the calling thread) real-time scheduling where the system
+    permits it.
 
     Tries SCHED_FIFO at ``priority``, else the nice value NICE, else leaves the thread as it
     is; never raises. Returns what it got: "SCHED_FIFO 10", "nice -10" or "unchanged (why)".
     Processes started from the thread afterwards inherit it (``restore_scheduling`` undoes it).
     """
     try:
-        os.sched_setscheduler(0, os.SCHED_FIFO, os.sched_param(priority))
+        os.sched_setscheduler(tid, os.SCHED_FIFO, os.sched_param(priority))
         return f"SCHED_FIFO {priority}"
     except (OSError, AttributeError) as err:
         why = str(err)
     try:
-        os.setpriority(os.PRIO_PROCESS, 0, NICE)       # on Linux, 0 is the calling thread
+        os.setpriority(os.PRIO_PROCESS, tid, NICE)     # on Linux a thread id names one thread
         return f"nice {NICE}"
     except (OSError, AttributeError) as err:
         return f"unchanged ({why}; {err})"
@@ -208,14 +211,14 @@ class Runner:
         try:
             return self._loop(max_s)
         finally:
-            restore_scheduling(saved)        # the caller gets its thread back as it gave it
+            restore_scheduling(saved)         # the caller gets its thread back as it gave it
 
     def _loop(self, max_s):
         start = self.clock()
-        anchor, last = start, None
-        k = 0
+        last = None
+        k = cycles = 0
         while self.mode != "done" and self.clock() - start < max_s:
-            wait = anchor + k * self.dt - self.clock()
+            wait = start + k * self.dt - self.clock()
             if wait > 0:
                 self.sleep(wait)
             now = self.clock()
@@ -225,24 +228,27 @@ class Runner:
             self.cycle(now)
             end = self.clock()
             self.computes.append(end - now)
-            k += 1
-            anchor = self._after_overrun(anchor, k, end)
+            k = self._next_cycle(start, k + 1, end)
+            cycles += 1
         tm = self.timing
         tm["worst_period_s"] = float(max(self.periods, default=0.0))
-        self.event("loop_timing", cycles=k, priority=self.priority, **tm)
-        return {"cycles": k, "periods": np.array(self.periods), "computes": np.array(self.computes),
+        self.event("loop_timing", cycles=cycles, priority=self.priority, **tm)
+        return {"cycles": cycles, "periods": np.array(self.periods), "computes": np.array(self.computes),
                 "timing": dict(tm)}
 
-    def _after_overrun(self, anchor, k, end):
-        """The schedule's anchor (s) after a cycle that ended at ``end`` with cycle k due at
-        anchor + k dt: unchanged in time; after an overrun, moved so that cycle k is due at
-        once and the next ones a period apart (the deadlines missed are skipped and counted)."""
-        late = end - (anchor + k * self.dt)
+    def _next_cycle(self, start, k, end):
+        """The index of the next cycle (due at start + index dt) after a cycle that ended at
+        ``end`` with cycle k due next: k when it is due at most half a period ago (it runs at
+        once, late), else the first deadline not more than half a period ago, the ones between
+        skipped (overruns and skipped periods counted). Cycles keep the grid and start at least
+        half a period apart."""
+        late = end - (start + k * self.dt)
         if late <= 0:
-            return anchor
+            return k
         self.timing["overruns"] += 1
-        self.timing["skipped_periods"] += int(late / self.dt)
-        return end - k * self.dt
+        nxt = max(k, math.ceil(late / self.dt - 0.5) + k)
+        self.timing["skipped_periods"] += nxt - k
+        return nxt
 
     def cycle(self, now: float) -> None:
         """One control cycle at monotonic time now (s)."""
