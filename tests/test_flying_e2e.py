@@ -166,18 +166,18 @@ def assert_completed_through_the_jerk(summary, sitl_summary, truth, c, duration_
 
 
 def test_mocap_drop_with_the_rope_taut_recovers_and_lands_on_fresh_data(sitl_factory, tmp_path):
-    """0.3 s without ODOMETRY at t = 10.6 s, the rope taut and jerking the cart: MOCAP_STALE, a blind
+    """0.3 s without ODOMETRY at t = 12.5 s, the rope taut and pulling the cart: MOCAP_STALE, a blind
     phase on the held position; once motion capture is fresh again for MOCAP_FRESH_SAMPLES samples
     the vehicle lands from its measured position and the touch-down is measured (not a timer's:
     before, the held z stayed 1.000 while the flight was declared landed). Every cycle is logged."""
-    sitl = sitl_factory(24.0, faults=["mocap-drop@10.6:0.3"])
+    sitl = sitl_factory(26.0, faults=["mocap-drop@12.5:0.3"])
     out = tmp_path / "flight"
-    summary = app.fly(CONFIG, sitl.fly_overrides(duration_s=14.0), out=str(out), print_fn=lambda *a: None)
+    summary = app.fly(CONFIG, sitl.fly_overrides(duration_s=16.0), out=str(out), print_fn=lambda *a: None)
     sitl_summary, truth = sitl.finish()
     log, _ = read_run(out)
     c = {**log.columns, **log.extra}
     first = np.argmax(c["failsafe"] & 1 > 0)
-    assert 10.6 < c["t"][first] < 10.9
+    assert 12.5 < c["t"][first] < 12.8
     assert np.all(np.diff(c["t"][c["mode"] >= 2]) > 0)        # every cycle logged, in order, before and after
     events = read_events(out)
     trip = [e for e in events if e.get("cause") == "MOCAP_STALE"]

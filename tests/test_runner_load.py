@@ -75,6 +75,19 @@ def test_a_short_dropout_recovers_and_lands_on_fresh_data():
     assert failsafes(rec) == ["MOCAP_STALE"]
 
 
+def test_a_second_dropout_after_a_recovery_goes_blind_again():
+    r, (ap, mc, sv), rec = runner(duration_s=10.0)
+    t = fly_for(r, 1.0)
+    for _ in range(2):
+        mc.on = False
+        t = fly_for(r, 0.3, t0=t)
+        assert r.held_position is not None
+        mc.on = True
+        t = fly_for(r, 0.3, t0=t)
+        assert r.held_position is None
+    assert failsafes(rec) == ["MOCAP_STALE", "MOCAP_STALE"]
+
+
 def test_a_dropout_during_the_landing_lands_on_fresh_data():
     r, (ap, mc, sv), rec = runner(duration_s=1.0)
     follow = follow_reference(r, mc)

@@ -70,7 +70,7 @@ MODE = MODES                        # the state machine's codes in the log's ``m
 FAILSAFE = {"MOCAP_STALE": 1, "HEARTBEAT_LOST": 2, "ATTITUDE_STALE": 4, "SERVO_ERROR": 8, "CONTROLLER": 16}
 
 #: New, fresh motion-capture samples in a row that end a blind phase (0.1 s at 150 Hz): one
-#: sample could be a straggler of a failing link; ten say it is back.
+#: sample could be a straggler of a failing link; fifteen say it is back.
 MOCAP_FRESH_SAMPLES = 15
 #: A blind phase holds the last position this long before its blind landing descends (s):
 #: short dropouts end before it, and descending on a frozen height only adds an error to undo.
@@ -91,41 +91,40 @@ RT_PRIORITY = 10
 NICE = -10
 
 
-def scheduling(tid: int = 0) -> tuple | None:
-    """Thread tid's (native id; 0 = the calling thread) (policy, priority, nice), for ``restore_scheduling``."""
+def scheduling() -> tuple | None:
+    """The calling thread's (policy, priority, nice), for ``restore_scheduling``."""
     try:
-        return os.sched_getscheduler(tid), os.sched_getparam(tid).sched_priority, os.getpriority(os.PRIO_PROCESS, tid)
+        return os.sched_getscheduler(0), os.sched_getparam(0).sched_priority, os.getpriority(os.PRIO_PROCESS, 0)
     except (OSError, AttributeError):
         return None
 
 
-def restore_scheduling(saved, tid: int = 0) -> None:
-    """Put thread tid back to ``saved`` (from ``scheduling``); never raises."""
+def restore_scheduling(saved) -> None:
+    """Put the calling thread back to ``saved`` (from ``scheduling``); never raises."""
     if saved is None:
         return
     policy, priority, nice = saved
     try:
-        os.sched_setscheduler(tid, policy, os.sched_param(priority))
-        os.setpriority(os.PRIO_PROCESS, tid, nice)
+        os.sched_setscheduler(0, policy, os.sched_param(priority))
+        os.setpriority(os.PRIO_PROCESS, 0, nice)
     except (OSError, AttributeError):
         pass
 
 
-def raise_priority(priority: int = RT_PRIORITY, tid: int = 0) -> str:
-    """Give thread tid (native id; 0 = the calling thread) real-time scheduling where the system
-    permits it.
+def raise_priority(priority: int = RT_PRIORITY) -> str:
+    """Give the calling thread real-time scheduling where the system permits it.
 
     Tries SCHED_FIFO at ``priority``, else the nice value NICE, else leaves the thread as it
     is; never raises. Returns what it got: "SCHED_FIFO 10", "nice -10" or "unchanged (why)".
     Processes started from the thread afterwards inherit it (``restore_scheduling`` undoes it).
     """
     try:
-        os.sched_setscheduler(tid, os.SCHED_FIFO, os.sched_param(priority))
+        os.sched_setscheduler(0, os.SCHED_FIFO, os.sched_param(priority))
         return f"SCHED_FIFO {priority}"
     except (OSError, AttributeError) as err:
         why = str(err)
     try:
-        os.setpriority(os.PRIO_PROCESS, tid, NICE)     # on Linux a thread id names one thread
+        os.setpriority(os.PRIO_PROCESS, 0, NICE)       # on Linux, 0 is the calling thread
         return f"nice {NICE}"
     except (OSError, AttributeError) as err:
         return f"unchanged ({why}; {err})"
@@ -170,8 +169,7 @@ class Runner:
         self.meas, self.ref = tiltmrac.Measurement(), tiltmrac.Reference()
         self.tilts = TiltFeedback()
         self.mode = "idle"
-        self.failsafe = 0                   # failsafe bits active now (MOCAP_STALE clears on recovery)
-        self.failsafe_seen = 0              # every bit tripped during the flight
+        self.failsafe = 0                   # the bits of every failsafe tripped so far
         self.end_reason = None              # why the loop reached "done"
         self.landed_confirmed = False       # a touch-down measured (see the module docstring)
         self.land_ok_since = None           # monotonic s since the measurements say "on the ground"
@@ -321,10 +319,9 @@ class Runner:
 
     def _trip(self, cause, now, **info):
         bit = FAILSAFE[cause]
-        if self.failsafe & bit:
-            return
+        if self.failsafe & bit and not (cause == "MOCAP_STALE" and self.held_position is None):
+            return                        # tripped already (a new dropout after a recovery trips again)
         self.failsafe |= bit
-        self.failsafe_seen |= bit
         self.event("failsafe", cause=cause, t=self._t(now), mode=self.mode, **info)
         if cause in ("HEARTBEAT_LOST", "ATTITUDE_STALE"):
             self._finish(now, cause)

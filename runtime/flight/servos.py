@@ -49,6 +49,7 @@ status packet from each servo (``error_names`` decodes it). ``open()`` raises
 from __future__ import annotations
 
 import math
+import select
 import time
 
 import numpy as np
@@ -78,6 +79,10 @@ def error_names(bits: int) -> list[str]:
     return [name for bit, name in ERROR_BITS.items() if bits >> bit & 1]
 
 
+#: Longest wait for a reply byte per SDK poll (s); a byte ends it at once.
+READ_WAIT_S = 0.0005
+
+
 class ServoBusError(RuntimeError):
     """The bus cannot be opened or a servo does not answer during ``open()``."""
 
@@ -93,6 +98,15 @@ class _PortHandler(PortHandler):
         """Same formula as the SDK: bytes * ms/byte + 2 * latency + 2 (ms)."""
         self.packet_start_time = self.getCurrentTime()
         self.packet_timeout = self.tx_time_per_byte * packet_length + 2.0 * self.latency_ms + 2.0
+
+    def readPort(self, length):  # noqa: N802 (the SDK's name)
+        """The SDK's read, but with nothing to read it waits up to READ_WAIT_S for a byte instead
+        of returning at once: the SDK polls in a busy loop, and a real-time loop spinning there
+        would keep the CPU from the kernel's tty worker that delivers the reply."""
+        data = super().readPort(length)
+        if not data:
+            select.select([self.ser], [], [], READ_WAIT_S)
+        return data
 
 
 def _per_servo(value, n: int, name: str) -> np.ndarray:
