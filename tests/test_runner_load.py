@@ -191,3 +191,32 @@ def test_a_stall_beyond_the_catch_up_bound_is_counted_as_lost():
     tm = v.timing
     assert tm["max_behind_periods"] == sitl_vehicle.MAX_CATCH_UP
     assert tm["lost_periods"] == 75 - sitl_vehicle.MAX_CATCH_UP              # periods 30..104 fell due
+
+
+# ---------------------------------------------------------------------- the servo bus's wait
+def test_a_read_waiting_for_a_servo_reply_does_not_spin_the_cpu():
+    """With no reply coming (dropped on the return path), a read times out after its ~8 ms reply
+    timeout; meanwhile it must wait for the reply's bytes, not poll the port in a busy loop: a
+    real-time loop spinning there starves the kernel's tty worker that would deliver the reply.
+    Counted as port polls per failed read: the SDK's own loop polls thousands of times."""
+    from tiltmrac.runtime.flight.servos import READ_WAIT_S, ServoBus
+    from tiltmrac.runtime.sitl.servos import VirtualServoBus
+
+    with VirtualServoBus() as virtual:
+        bus = ServoBus(virtual.port, 1_000_000, latency_ms=3.0).open()
+        port, polls = bus._port, [0]
+        read = port.readPort
+
+        def counted(length):
+            polls[0] += 1
+            return read(length)
+        port.readPort = counted
+        try:
+            virtual.drop_replies(10.0)
+            for _ in range(20):
+                bus.poll_positions()
+        finally:
+            bus.close(torque_off=False)
+    assert sum(bus.comm_failures.values()) == 20
+    timeout_s = 2 * 3.0e-3 + 2e-3 + 1e-3               # the reply timeout: 2 latency_ms + 2 ms + the bytes
+    assert polls[0] / 20 < 3 * timeout_s / READ_WAIT_S, f"{polls[0] / 20:.0f} polls per failed read"
