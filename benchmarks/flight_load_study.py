@@ -2,8 +2,8 @@
 
 Measured (``make bench-flight-load``, written into BENCHMARKS.md between the flight-load
 markers): N flights per load of the README's Flying section as written (``tiltmrac sitl
-scenarios/paper_cart.toml --duration 40`` and ``tiltmrac fly configs/fly_sitl.toml``: 30 s
-of the mission through the rope's jerk at ~10.1 s, then the landing), each as two
+scenarios/paper_cart.toml`` and ``tiltmrac fly configs/fly_sitl.toml``: 30 s of the mission
+through the rope's jerk at ~10.1 s, then the landing; sitl runs SITL_S = 60 s, not 40), each as two
 processes on fresh loopback ports and a pty link in a temporary directory, with
 ``stress-ng --cpu 0|1|2`` (Debian's, installed by tools/ensure-stress-ng.sh) busy for the
 whole flight. Per flight: completed (fly ended ``landed`` on a measured touch-down, no
@@ -12,7 +12,7 @@ plant's failure), the loop's jitter p50 / p99 and worst period, its overruns and
 periods, and the SITL plant's late wake-ups, caught-up and lost periods
 (runtime/sitl/vehicle.py). Per load: the completion rate with its Wilson 95 % interval.
 
-    .venv/bin/python benchmarks/flight_load_study.py --n 10          # the study (~25 min)
+    .venv/bin/python benchmarks/flight_load_study.py --n 10          # the study (~35 min)
     .venv/bin/python benchmarks/flight_load_study.py --n 2 --loads 0 1 2
 
 Nothing here runs in the test suite.
@@ -37,7 +37,11 @@ from machine import cpu_name, write_section  # noqa: E402
 BEGIN, END = "<!-- flight-load:begin -->", "<!-- flight-load:end -->"
 SCENARIO = str(ROOT / "scenarios" / "paper_cart.toml")
 CONFIG = str(ROOT / "configs" / "fly_sitl.toml")
-SITL_S = 40.0                   # the README's sitl --duration
+#: sitl's --duration (s of wall time from its start). The README's 40 s leaves 6.5 s for fly to
+#: start before its 30 s mission and 3.5 s landing; under load fly's start alone took longer
+#: and sitl stopped mid-landing (ATTITUDE_STALE at ~30 s in every loaded flight), which says
+#: nothing about the control loop, so the study gives the vehicle 60 s.
+SITL_S = 60.0
 FLY_TIMEOUT_S = 120.0           # a flight that takes longer is killed and counted as failed
 
 
@@ -92,7 +96,8 @@ def row(flight: Path, fly, sitl_out: str) -> dict:
         if (flight / "events.jsonl").exists() else []
     done = [e for e in events if e["kind"] == "mode" and e["new"] == "done"]
     reason = done[-1].get("reason") if done else None
-    causes = sorted({e["cause"] for e in events if e["kind"] == "failsafe"})
+    trips = [e for e in events if e["kind"] == "failsafe"]
+    causes = [f"{e['cause']} at {e['t']:.1f} s" for e in trips]
     timing = next((e for e in events if e["kind"] == "loop_timing"), {})
     loop = {}
     if (flight / "run.json").exists():

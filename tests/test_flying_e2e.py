@@ -201,8 +201,9 @@ def test_mocap_drop_with_the_rope_taut_recovers_and_lands_on_fresh_data(sitl_fac
 
 def test_full_readme_mission_through_the_rope_jerk(sitl_factory, tmp_path):
     """The README's flight as written (30 s of the mission, then the landing) through the rope's
-    jerk at ~10.1 s: it completes, lands on a measured touch-down, and its metrics are numbers."""
-    sitl = sitl_factory(40.0)
+    jerk at ~10.1 s: it completes, lands on a measured touch-down, and its metrics are numbers.
+    (sitl gets 50 s, not the README's 40: its clock starts before fly's.)"""
+    sitl = sitl_factory(50.0)
     out = tmp_path / "flight"
     summary = app.fly(CONFIG, sitl.fly_overrides(), out=str(out), print_fn=lambda *a: None)
     sitl_summary, truth = sitl.finish()
