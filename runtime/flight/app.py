@@ -153,7 +153,8 @@ def outcome(runner) -> tuple[ExitCode, str]:
     """The ExitCode of a flight whose loop ended, and a sentence saying why (module docstring)."""
     if runner.mode == "idle":
         return ExitCode.LINK_FAILED, f"the links never came up ({_link_ages(runner)}); nothing flew"
-    landed, where = landing_confirmed(runner, runner.clock())
+    measured, where = landing_confirmed(runner, runner.clock())
+    landed = runner.landed_confirmed and measured     # the loop saw the touch-down; the last samples agree
     cause = _failure(runner)
     if runner.mode == "done" and landed:
         if runner.failsafe == 0:

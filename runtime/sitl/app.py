@@ -144,7 +144,8 @@ def run(scenario_path, *, overrides=(), duration=None, autopilot_url=DEFAULTS["a
                       ground, servos)
         vehicle.ground = _GatedGround(ground, plan, vehicle)
         periods, verdict = _loop(vehicle, plan, scenario.duration_s if duration is None else duration, g)
-        summary = {"periods": periods, **verdict, "faults": plan.log, "t_end": vehicle.t}
+        summary = {"periods": periods, **verdict, "faults": plan.log, "t_end": vehicle.t,
+                   "timing": vehicle.timing}
         if truth:
             np.savez(truth, **vehicle.truth_arrays())
         print_fn("sitl: " + json.dumps(summary), flush=True)
@@ -159,20 +160,22 @@ def run(scenario_path, *, overrides=(), duration=None, autopilot_url=DEFAULTS["a
 
 
 def _loop(vehicle, plan, duration, g):
-    """Real-time periods of the vehicle with the fault plan until duration (s) or touchdown;
-    returns (periods run, the verdict: outcome, failure and, at touchdown, its speed and tilt)."""
-    start = time.monotonic()
-    k = 0
-    verdict = None
-    while k * vehicle.dt < duration and verdict is None:
-        wait = start + k * vehicle.dt - time.monotonic()
-        if wait > 0:
-            time.sleep(wait)
+    """Real-time periods of the vehicle with the fault plan until duration (s) or touchdown (the
+    vehicle's own clock, which catches up late wake-ups: runtime/sitl/vehicle.py); returns
+    (periods run, the verdict: outcome, failure and, at touchdown, its speed and tilt)."""
+    verdict = {}
+
+    def faults():
         if vehicle.started:
             plan.apply(plan.mission_time())
-        vehicle.step(time.monotonic())
-        k += 1
-        verdict = touchdown(vehicle, g)
+
+    def ended():
+        verdict.update(touchdown(vehicle, g) or {})
+        return bool(verdict)
+
+    k = vehicle.run(duration, before_step=faults, until=ended)
+    if not verdict:
+        ended()                                   # a plant that failed stops run() by itself
     return k, verdict or {"outcome": "flying" if vehicle.started else "held", "failure": None}
 
 
