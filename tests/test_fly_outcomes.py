@@ -96,7 +96,8 @@ def test_blind_landing_that_measurements_cannot_confirm_is_crashed():
     r, ap, mc, sv = make_runner(duration_s=10.0)
     t = fly_for(r, 1.0)
     mc.on = False                                                 # MOCAP_STALE, and it never returns
-    t = fly_for(r, 6.0, t0=t)
+    # the blind hold (0.5 s), the descent from 1 m at land_rate (3.3 s), then LAND_TIMEOUT_S (3 s)
+    t = fly_for(r, 9.0, t0=t)
     code, text = at_end(r, t)
     assert r.mode == "done" and code is ExitCode.CRASHED and "no fresh motion capture" in text
 
