@@ -13,26 +13,6 @@ if command -v stress-ng >/dev/null 2>&1; then
   command -v stress-ng
   exit 0
 fi
-if ! command -v apt-get >/dev/null 2>&1; then
-  echo "ensure-stress-ng: ERROR: no stress-ng and no apt-get on this machine; install stress-ng by hand" >&2
-  exit 1
-fi
-if [[ $(id -u) -eq 0 ]]; then
-  SUDO=()
-elif command -v sudo >/dev/null 2>&1 && sudo -n true 2>/dev/null; then
-  SUDO=(sudo -n)
-else
-  echo "ensure-stress-ng: ERROR: not root and no password-less sudo; as root: apt-get install -y stress-ng" >&2
-  exit 1
-fi
-
-export DEBIAN_FRONTEND=noninteractive
-if ! apt-cache show stress-ng >/dev/null 2>&1; then
-  "${SUDO[@]+"${SUDO[@]}"}" apt-get update -q >&2 || { echo "ensure-stress-ng: ERROR: apt-get update failed" >&2; exit 1; }
-fi
-if ! "${SUDO[@]+"${SUDO[@]}"}" apt-get install -y -q --no-install-recommends stress-ng >&2; then
-  echo "ensure-stress-ng: ERROR: apt-get install stress-ng failed" >&2
-  exit 1
-fi
+"$(dirname "$0")/apt-install.sh" ensure-stress-ng stress-ng
 command -v stress-ng >/dev/null 2>&1 || { echo "ensure-stress-ng: ERROR: stress-ng still missing after install" >&2; exit 1; }
 command -v stress-ng

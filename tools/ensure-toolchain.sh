@@ -41,30 +41,7 @@ if [[ -z "$need" ]]; then
 fi
 
 echo "ensure-toolchain: missing: $(echo "$need" | paste -sd, -)" >&2
-if ! command -v apt-get >/dev/null 2>&1; then
-  echo "ensure-toolchain: ERROR: no apt-get on this machine; install ${PKGS[*]} (or equivalents) by hand" >&2
-  exit 1
-fi
-if [[ $(id -u) -eq 0 ]]; then
-  SUDO=()
-elif command -v sudo >/dev/null 2>&1 && sudo -n true 2>/dev/null; then
-  SUDO=(sudo -n)
-else
-  echo "ensure-toolchain: ERROR: not root and no password-less sudo; run as root:" >&2
-  echo "  apt-get update && apt-get install -y --no-install-recommends ${PKGS[*]}" >&2
-  exit 1
-fi
-
-echo "ensure-toolchain: installing ${PKGS[*]}" >&2
-export DEBIAN_FRONTEND=noninteractive
-if ! "${SUDO[@]}" apt-get update -q >&2; then
-  echo "ensure-toolchain: ERROR: apt-get update failed" >&2
-  exit 1
-fi
-if ! "${SUDO[@]}" apt-get install -y -q --no-install-recommends "${PKGS[@]}" >&2; then
-  echo "ensure-toolchain: ERROR: apt-get install ${PKGS[*]} failed" >&2
-  exit 1
-fi
+"$(dirname "$0")/apt-install.sh" ensure-toolchain "${PKGS[@]}"
 
 need=$(missing)
 if [[ -n "$need" ]]; then
