@@ -212,7 +212,9 @@ def test_full_readme_mission_through_the_rope_jerk(sitl_factory, tmp_path):
     assert_completed_through_the_jerk(summary, sitl_summary, truth, c, 30.0)
     assert end_reason(read_events(out)) == "landed"
     m = json.loads((out / "metrics.json").read_text())
-    norms_and_extremes = [k for k in m if k.endswith(("_L2", "_Linf", "_L2_deg", "_Linf_deg")) or k in ("h_min", "t_taut_s")]
+    # t_taut_s stays null: the companion has no rope sensor (docs/flying.md, "Metrics of a flight");
+    # the rope's jerk is checked on the plant's truth above
+    norms_and_extremes = [k for k in m if k.endswith(("_L2", "_Linf", "_L2_deg", "_Linf_deg")) or k == "h_min"]
     assert "pos_err_L2" in norms_and_extremes
     nulls = sorted(k for k in norms_and_extremes if m[k] is None)
     assert not nulls, f"null metrics of a completed flight: {nulls}"

@@ -10,7 +10,7 @@ Touchdown (``touchdown``): the ground is the simulator's, z = 0 (tr_sim.c ends a
 there). The vehicle has landed when it reaches it no faster than a drop from the height
 at which ``tiltmrac fly`` confirms a landing (sqrt(2 g LANDED_HEIGHT_M), 2.4 m/s) and
 tilted LANDED_TILT_RAD at most (body z from the vertical); otherwise it crashed, as it
-did when the plant diverged. The run ends at touchdown (the plant models no ground contact). The final line
+did when the plant diverged. The run ends at a crash, or AFTER_TOUCHDOWN_S after a landing, reporting the vehicle at rest on the ground meanwhile (the plant models no ground contact). The final line
 ``sitl: {...}`` holds ``outcome`` ("landed", "crashed", or "flying" / "held" when the
 duration ended first) and ``failure`` (null unless crashed); ``exit_code`` maps it:
 CRASHED for a crash, OK otherwise.
@@ -43,6 +43,10 @@ DEFAULTS = dict(autopilot="udpout:127.0.0.1:14550", mocap="udpout:127.0.0.1:1455
 AUTOPILOT_ID, GROUND_ID, COMPANION_ID = (1, 1), (255, 190), (245, 191)
 #: The ground's height (m, inertial z): the simulator's (tr_sim.c's check_failure, "ground").
 GROUND_Z_M = 0.0
+#: s the vehicle keeps reporting, at rest where it landed, after touchdown: the companion confirms a
+#: landing from 0.1 s of measurements at the ground (runtime/flight/runner.py), later than the plant
+#: touches it, and a real vehicle's autopilot does not fall silent at touchdown.
+AFTER_TOUCHDOWN_S = 2.0
 
 
 def parse_fault(text: str):
@@ -164,13 +168,20 @@ def _loop(vehicle, plan, duration, g):
     vehicle's own clock, which catches up late wake-ups: runtime/sitl/vehicle.py); returns
     (periods run, the verdict: outcome, failure and, at touchdown, its speed and tilt)."""
     verdict = {}
+    landed_at = []                                # vehicle.t of a landing's touchdown
 
     def faults():
         if vehicle.started:
             plan.apply(plan.mission_time())
 
     def ended():
-        verdict.update(touchdown(vehicle, g) or {})
+        if not verdict:
+            verdict.update(touchdown(vehicle, g) or {})
+            if verdict.get("outcome") == "landed":
+                vehicle.rest_on_ground(GROUND_Z_M)
+                landed_at.append(vehicle.t)
+        if landed_at:
+            return vehicle.t - landed_at[0] >= AFTER_TOUCHDOWN_S
         return bool(verdict)
 
     k = vehicle.run(duration, before_step=faults, until=ended)

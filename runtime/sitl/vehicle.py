@@ -76,6 +76,7 @@ class SitlVehicle:
         self.T_ss = np.array(self.flight.state["T"])
         self.goal = np.zeros(4)
         self.started = False                 # the plant moves from the companion's first command on
+        self.resting = None                  # the state reported after a landing (rest_on_ground)
         self.t_start = None                  # s, sensor-clock time of that command
         self.timing = {"late_wakeups": 0, "caught_up_periods": 0, "lost_periods": 0, "max_behind_periods": 0}
 
@@ -95,16 +96,25 @@ class SitlVehicle:
         so the companion can see fresh links before it takes over.
         """
         self._read_commands(now)
-        if self.started:
+        if self.started and self.resting is None:
             self.flight.hold(self.T_ss, self.goal, self.substeps)
         self.t += self.dt
-        state = self.flight.state
+        state = self.flight.state if self.resting is None else self.resting
         if report:
             self._send_autopilot(now, state)
             self._feed_servos(state)
         self._mocap(now, state, now if t_wall is None else t_wall)
         if self.started:
             self._record(state)
+
+    def rest_on_ground(self, ground_z: float) -> None:
+        """From now on the vehicle sits where it touched down (z = ground_z, at rest): the plant,
+        which models no ground contact, is no longer stepped, while the sensors keep reporting
+        the resting vehicle, as a real vehicle's do, so the companion can confirm its landing."""
+        state = {k: np.array(v, dtype=float) for k, v in self.flight.state.items()}
+        state["q"][2] = ground_z
+        state["u"][:] = 0.0
+        self.resting = state
 
     def _read_commands(self, now):
         controls, age = self.autopilot.latest_controls(now)
