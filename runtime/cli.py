@@ -297,13 +297,16 @@ def _sweep(args):
 
 
 def _fly(args):
+    from .exit_codes import ExitCode
     from .flight import app
     from .flight.servos import ServoBusError
 
     try:
-        app.fly(args.config, args.overrides, out=args.out, force=args.force)
-    except ServoBusError as err:
-        raise CommandError(f"servos: {err}") from None
+        summary = app.fly(args.config, args.overrides, out=args.out, force=args.force)
+    except ServoBusError as err:                     # the servos never answered: nothing flew
+        print(f"tiltmrac: error: servos: {_one_line(err)}", file=sys.stderr)
+        return ExitCode.LINK_FAILED
+    return ExitCode[summary["outcome"]]
 
 
 def _sitl(args):
@@ -315,9 +318,10 @@ def _sitl(args):
         except ValueError as err:
             raise CommandError(str(err)) from None
     with _staged_truth(args.truth, args.force) as truth:
-        app.run(args.scenario, overrides=args.overrides, duration=args.duration, autopilot_url=args.autopilot,
-                mocap_url=args.mocap, servo_link=args.servo_link, truth=truth, faults=args.fault,
-                signing_key=args.signing_key)
+        summary = app.run(args.scenario, overrides=args.overrides, duration=args.duration,
+                          autopilot_url=args.autopilot, mocap_url=args.mocap, servo_link=args.servo_link,
+                          truth=truth, faults=args.fault, signing_key=args.signing_key)
+    return app.exit_code(summary)
 
 
 class _staged_truth:

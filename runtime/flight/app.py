@@ -1,30 +1,50 @@
 """``tiltmrac fly CONFIG``: open the links of a fly configuration, run the loop, close the log.
 
 The links (docs/flying.md): the autopilot over MAVLink 2 (pymavlink), motion capture as
-MAVLink ODOMETRY, the four AX-12A over Dynamixel Protocol 1.0 (dynamixel-sdk). Every
-rejected packet, failsafe and mode change goes to DIR/events.jsonl; every cycle to
+MAVLink ODOMETRY, the four AX-12A over Dynamixel Protocol 1.0 (dynamixel-sdk). Failsafes
+and mode changes go to DIR/events.jsonl, rejected packets and servo bus faults too, as
+rate-limited counts (``rejected``, ``servo_fault``: one line per link and reason, or servo
+and fault, per second at most; totals in run.json's summary); every cycle to
 DIR/flight.arrows (crash-safe), then log.parquet / run.json / metrics.json on close, so
 ``tiltmrac report DIR`` draws a real flight as it draws a simulated one.
+
+The outcome (``outcome``, docs/flying.md, Exit codes) is told by an ExitCode and a final
+line: OK when the mission ran to its end and the landing is confirmed by measurements
+(fresh motion capture within ``LANDED_HEIGHT_M`` of the ground, fresh attitude tilted
+``LANDED_TILT_RAD`` at most), FAILSAFE_LANDED when a failsafe ended it and the landing is
+confirmed, CRASHED when it is not (control lost), LINK_FAILED when the links never came up.
 Nothing here imports sympy or casadi.
 """
 from __future__ import annotations
 
+import math
 import time
 import warnings
 
 from .. import params as _params
+from ..exit_codes import ExitCode
 from ..sim.logio import check_out_dir, claim_out_dir
 from ..sim.scenario import load as load_scenario
 from .config import load_fly_config
 from .flightlog import FlightRecorder, format_loop_stats, loop_stats
-from .runner import Runner
+from .runner import FAILSAFE, Runner
 
 #: Wall time allowed for the links to come up before the mission starts (s).
 STARTUP_S = 10.0
+#: A landing is confirmed when the measured position is within this height of failsafe.ground_z_m (m):
+#: the motors stop there, and the drop that follows (<= sqrt(2 g h) = 2.4 m/s) is one a landing gear
+#: takes (runtime/sitl/app.py judges touchdowns by the same numbers).
+LANDED_HEIGHT_M = 0.3
+#: ... and the body z axis within this angle of the vertical (rad; ``tilt_rad``).
+LANDED_TILT_RAD = math.radians(30.0)
 
 
-def open_links(cfg, on_reject):
-    """(autopilot, mocap, servos) of a validated fly configuration; servos opened (raises naming the id)."""
+def open_links(cfg, on_reject, on_servo_fault=None):
+    """(autopilot, mocap, servos) of a validated fly configuration; servos opened (raises naming the id).
+
+    on_reject(link, reason, msg_type, src): each rejected packet ("autopilot" or "mocap");
+    on_servo_fault(servo_id, what, text): each failed servo read or write.
+    """
     from .autopilot import MavlinkAutopilot
     from .mavlink_link import load_signing_key, open_link
     from .mocap import MocapReceiver
@@ -43,7 +63,7 @@ def open_links(cfg, on_reject):
     autopilot = MavlinkAutopilot(ap_link, thrust_map, a["target_system"], a["target_component"])
     servos = _open_servos(lambda: ServoBus(s["port"], s["baud"], ids=s["ids"], zero_ticks=s["zero_ticks"],
                                            direction=s["direction"], read_every=s["read_every"],
-                                           latency_ms=s["latency_ms"]))
+                                           latency_ms=s["latency_ms"], on_fault=on_servo_fault))
     return autopilot, MocapReceiver(mocap_link), servos
 
 
@@ -66,7 +86,8 @@ def _open_servos(make, deadline_s=STARTUP_S):
 
 
 def fly(config_path, overrides=(), *, out=None, force=False, print_fn=print) -> dict:
-    """Fly the configuration; returns run.json's summary (loop statistics, counts). out overrides the config's.
+    """Fly the configuration; returns run.json's summary (loop statistics, counts, ``outcome``: an ExitCode
+    name). out overrides the config's. Prints the loop statistics, then the outcome as the final line.
 
     The run directory must be new or empty unless force (logio.check_out_dir, checked
     before any link opens); it is created only once the links are up, so a flight that
@@ -79,36 +100,45 @@ def fly(config_path, overrides=(), *, out=None, force=False, print_fn=print) -> 
         scenario.controller_params(cfg[""]["law"])            # fail early, naming a bad parameter
     out_dir = check_out_dir(cfg[""]["out"] if out is None else out, force=force,
                             what="--out" if out is not None else f"{config_path}: 'out'")
-    recorder, before = None, []                               # events of the link start-up, kept for the log
-    rejected = {"count": 0}
+    recorder, before = None, []                   # (tally, key, n, sample) of the link start-up, for the log
+    tallies = {}
 
-    def on_reject(link, reason, msg_type, src):
-        rejected["count"] += 1
-        fields = dict(link=link, reason=reason, msg_type=msg_type, src=list(src))
+    def note(kind, key, n=1, **sample):
         if recorder is None:
-            before.append(fields)
+            before.append((kind, key, n, sample))
         else:
-            recorder.event("rejected", **fields)
+            tallies[kind].note(key, n, **sample)
+
+    def on_reject(link, reason, msg_type, src, count=1):
+        note("rejected", {"link": link, "reason": reason}, count, msg_type=msg_type, src=list(src))
+
+    def on_servo_fault(ident, what, text):
+        note("servo_fault", {"servo": ident, "what": what}, text=text)
 
     links = None
     try:
-        links = open_links(cfg, on_reject)
+        links = open_links(cfg, on_reject, on_servo_fault)
         recorder = FlightRecorder(claim_out_dir(out_dir, force=force), law=cfg[""]["law"],
                                   scenario_name=scenario.name, T_max=cfg["autopilot"]["T_max"],
                                   nominal_period_s=1.0 / scenario.controller["rate_hz"])
-        for fields in before:
-            recorder.event("rejected", **fields)
+        tallies.update(rejected=recorder.tally("rejected"), servo_fault=recorder.tally("servo_fault"))
+        rejected, servo_faults = tallies["rejected"], tallies["servo_fault"]
+        for kind, key, n, sample in before:
+            tallies[kind].note(key, n, **sample)
         with warnings.catch_warnings():
             warnings.simplefilter("ignore", _params.ParameterWarning)
             runner = Runner(cfg, scenario, *links, recorder, log_event=recorder.event)
         budget = STARTUP_S + cfg[""]["duration_s"] + 60.0
-        out_stats = runner.run(budget)
+        out_stats = runner.run(budget, startup_s=STARTUP_S)
+        code, text = outcome(runner)
         stats = loop_stats(out_stats["periods"], out_stats["computes"], nominal_s=runner.dt)
-        summary = dict(stats, cycles=out_stats["cycles"], rejected_packets=rejected["count"],
-                       failsafe_bits=runner.failsafe, final_mode=runner.mode)
-        landed = runner.mode == "done" and runner.failsafe == 0
-        recorder.close(completed=landed, failure=None if landed else _failure(runner), summary=summary)
+        summary = dict(stats, cycles=out_stats["cycles"], rejected_packets=sum(rejected.totals.values()),
+                       rejected=_by_first_key(rejected.totals), servo_faults=_by_first_key(servo_faults.totals),
+                       failsafe_bits=runner.failsafe, final_mode=runner.mode, outcome=code.name)
+        recorder.close(completed=code is ExitCode.OK, failure=None if code is ExitCode.OK else text,
+                       summary=summary)
         print_fn(format_loop_stats(stats))
+        print_fn(f"fly: {code.name} (exit {int(code)}): {text}")
         return summary
     except BaseException:
         if recorder is not None and not recorder.closed:
@@ -119,10 +149,64 @@ def fly(config_path, overrides=(), *, out=None, force=False, print_fn=print) -> 
             _close_links(*links)
 
 
+def outcome(runner) -> tuple[ExitCode, str]:
+    """The ExitCode of a flight whose loop ended, and a sentence saying why (module docstring)."""
+    if runner.mode == "idle":
+        return ExitCode.LINK_FAILED, f"the links never came up ({_link_ages(runner)}); nothing flew"
+    measured, where = landing_confirmed(runner, runner.clock())
+    landed = runner.landed_confirmed and measured     # the loop saw the touch-down; the last samples agree
+    cause = _failure(runner)
+    if runner.mode == "done" and landed:
+        if runner.failsafe == 0:
+            return ExitCode.OK, f"mission completed and landed ({where})"
+        return ExitCode.FAILSAFE_LANDED, f"{cause} ended the mission; landed ({where})"
+    why = cause or ("the landing ended" if runner.mode == "done" else f"the loop stopped in {runner.mode}")
+    return ExitCode.CRASHED, f"control lost ({why}); landing not confirmed: {where}"
+
+
+def landing_confirmed(runner, now) -> tuple[bool, str]:
+    """(True, what was measured) when fresh measurements at monotonic time now (s) show the vehicle on
+    the ground (within LANDED_HEIGHT_M of failsafe.ground_z_m, tilted LANDED_TILT_RAD at most); else (False, why)."""
+    cfg, mc, att = runner.cfg, runner.mocap.latest, runner.autopilot.attitude
+    if mc is None or now - mc.t_recv > cfg["mocap"]["timeout_ms"] * 1e-3:
+        return False, "no fresh motion capture"
+    height = float(mc.position[2]) - cfg["failsafe"]["ground_z_m"]
+    if abs(height) > LANDED_HEIGHT_M:
+        return False, f"measured {height:.2f} m above the ground"
+    if att is None or now - att.t > cfg["autopilot"]["attitude_timeout_s"]:
+        return False, f"measured {height:.2f} m above the ground but no fresh attitude"
+    tilt = math.degrees(tilt_rad(att.euler))
+    if tilt > math.degrees(LANDED_TILT_RAD):
+        return False, f"tilted {tilt:.0f} deg at {height:.2f} m above the ground"
+    return True, f"measured {height:.2f} m above the ground, tilt {tilt:.0f} deg"
+
+
+def tilt_rad(euler) -> float:
+    """The angle (rad, 0..pi) between the body z axis and the vertical for euler = [phi, theta, psi]
+    (R = Rz Ry Rx: the body z axis has vertical component cos(phi) cos(theta)); any winding of the angles."""
+    return math.acos(max(-1.0, min(1.0, math.cos(float(euler[0])) * math.cos(float(euler[1])))))
+
+
+def _link_ages(runner):
+    now = runner.clock()
+    mc, att = runner.mocap.latest, runner.autopilot.attitude
+    ages = {"autopilot": runner.autopilot.link_age(now), "attitude": math.inf if att is None else now - att.t,
+            "mocap": math.inf if mc is None else now - mc.t_recv}
+    return ", ".join(f"{k} {'never heard' if math.isinf(v) else f'last {v:.1f} s ago'}" for k, v in ages.items())
+
+
+def _by_first_key(totals):
+    """EventTally totals keyed ((k1, a), (k2, b)) -> {a: {b: count}} (JSON-safe keys)."""
+    out = {}
+    for ((_, a), (_, b)), n in totals.items():
+        out.setdefault(str(a), {})[str(b)] = n
+    return out
+
+
 def _failure(runner):
-    names = [k for k, bit in (("mocap", 1), ("heartbeat", 2), ("attitude", 4), ("servo", 8), ("controller", 16))
-             if runner.failsafe & bit]
-    return "failsafe:" + ",".join(names) if names else f"stopped in {runner.mode}"
+    """'failsafe:CAUSE[,CAUSE]' of the runner's failsafe bits, or None."""
+    names = [cause for cause, bit in FAILSAFE.items() if runner.failsafe & bit]
+    return "failsafe:" + ",".join(names) if names else None
 
 
 def _close_links(autopilot, mocap, servos):
