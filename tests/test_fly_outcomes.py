@@ -6,6 +6,7 @@ at touchdown is a failure and exits CRASHED. Corrupt bytes on the servo bus leav
 One end-to-end flight ends by a failsafe and exits FAILSAFE_LANDED.
 """
 import math
+import time
 from types import SimpleNamespace
 
 import numpy as np
@@ -231,3 +232,25 @@ def test_a_late_ping_reply_at_open_is_retried_not_a_traceback(monkeypatch):
     finally:
         virtual.stop()
     assert calls[:2] == [1, 1] and set(calls) == {1, 2, 3, 4}
+
+
+def test_slow_first_replies_at_open_are_waited_for_then_the_loop_uses_its_own_timeout(monkeypatch):
+    """Every reply 15 ms late while the bus opens (a busy companion computer before the flight):
+    open() waits for them (OPEN_LATENCY_MS), where the loop's 3 ms latency term (a reply timeout
+    of about 8 ms) would have declared the servo missing; after open() the loop's reads use the
+    configured latency_ms again."""
+    from tiltmrac.runtime.flight import servos
+
+    send = VirtualServoBus._send
+
+    def late(self, reply):
+        time.sleep(0.015)
+        send(self, reply)
+    monkeypatch.setattr(VirtualServoBus, "_send", late)
+    virtual = VirtualServoBus().start()
+    try:
+        bus = ServoBus(virtual.port, 1_000_000, latency_ms=3.0).open()
+        assert bus._port.latency_ms == 3.0 < servos.OPEN_LATENCY_MS
+        bus.close()
+    finally:
+        virtual.stop()

@@ -50,6 +50,7 @@ from .thrust_map import ThrustMap
 
 N_MOTORS = 4
 REBOOT_BACKSTEP_MS = 1000      # time_boot_ms this far behind the newest: the autopilot restarted
+PERIOD_GAIN = 0.05             # weight of one gap in the stream-period average (about 20 samples)
 
 
 @dataclass(frozen=True)
@@ -107,6 +108,7 @@ class MavlinkAutopilot:
         self.custom_mode = 0
         self.system_status = 0                       # MAV_STATE
         self.ignored = 0                             # accepted by the link but not used here
+        self.attitude_period_s: float | None = None  # the ATTITUDE stream's period on the autopilot's clock (s)
         self._t0 = time.monotonic()
 
     @property
@@ -154,7 +156,22 @@ class MavlinkAutopilot:
             self.ignored += 1
             return
         euler, omega = attitude_from_mavlink(*values)
+        if last is not None and msg.time_boot_ms > last.time_boot_ms:
+            self._note_period(1e-3 * (msg.time_boot_ms - last.time_boot_ms))
         self._attitude = AttitudeSample(now, euler, omega, int(msg.time_boot_ms))
+
+    def _note_period(self, gap_s: float) -> None:
+        """Follow the stream's period: an average of the gaps between stamps (ms steps, so one
+        gap is 6 or 7 ms for a 150 Hz stream), with gaps of lost samples left out."""
+        p = self.attitude_period_s
+        if p is None:
+            self.attitude_period_s = gap_s
+        elif gap_s < 1.5 * p + 1e-3:
+            self.attitude_period_s = p + PERIOD_GAIN * (gap_s - p)
+
+    def wait_readable(self, timeout_s: float) -> bool:
+        """Wait up to timeout_s (s) for a datagram from the link (the loop's sync, runner.py)."""
+        return self.link.wait_readable(timeout_s)
 
     def _on_heartbeat(self, now: float, msg) -> None:
         self.last_heartbeat = now

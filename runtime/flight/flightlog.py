@@ -55,10 +55,11 @@ __all__ = ["FLIGHT_COLUMNS", "MODES", "STREAM", "EVENTS", "TALLY_PERIOD_S", "Eve
 
 #: The flight's columns after the simulator's: (name, dtype). mode: MODES code;
 #: failsafe: cause bits; loop_period_s: s since the previous cycle started;
-#: compute_s: s the cycle took; *_age_s: s since the newest sample of that link;
+#: compute_s: s the cycle took; command_latency_s: s from the cycle's start to its thrusts on the
+#: autopilot link (NaN in a cycle that sent none); *_age_s: s since the newest sample of that link;
 #: servo_error: OR of the servos' Protocol 1.0 error bits.
 FLIGHT_COLUMNS = (("mode", "int32"), ("failsafe", "int32"), ("loop_period_s", "float64"),
-                  ("compute_s", "float64"), ("mocap_age_s", "float64"), ("attitude_age_s", "float64"),
+                  ("compute_s", "float64"), ("command_latency_s", "float64"), ("mocap_age_s", "float64"), ("attitude_age_s", "float64"),
                   ("heartbeat_age_s", "float64"), ("servo_error", "int32"))
 
 #: The state machine's codes in the ``mode`` column.

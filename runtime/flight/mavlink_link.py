@@ -59,6 +59,7 @@ import hashlib
 import hmac
 import ipaddress
 import os
+import select
 import socket
 import stat
 import struct
@@ -326,6 +327,11 @@ class MavlinkLink:
             self._count("dropped", "DROPPED", _UNKNOWN_SRC, drops)
         self.received += len(out)
         return out
+
+    def wait_readable(self, timeout_s: float) -> bool:
+        """Wait up to timeout_s (s) for a datagram on the socket; whether one is waiting."""
+        readable, _, _ = select.select([self.transport.sock], [], [], max(timeout_s, 0.0))
+        return bool(readable)
 
     def send(self, msg) -> None:
         """Send one message (built with self.mav.<name>_encode), signed when the link signs."""

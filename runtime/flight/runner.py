@@ -3,8 +3,7 @@
 States (``MODE``): idle -> armed -> flying -> landing -> done, and failsafe. Each cycle
 (1/rate of wall time, paced on the monotonic clock):
 
-1. drain the autopilot (ATTITUDE, HEARTBEAT) and motion capture (ODOMETRY),
-   read one servo's present position (round robin);
+1. drain the autopilot (ATTITUDE, HEARTBEAT) and motion capture (ODOMETRY);
 2. check the failsafes (below) and move the state machine;
 3. in armed / flying / landing / failsafe-landing: build the measurement (mocap position,
    velocity from ODOMETRY or by first differences; attitude and rates from the autopilot;
@@ -15,8 +14,15 @@ States (``MODE``): idle -> armed -> flying -> landing -> done, and failsafe. Eac
    back through J_z Omega_ddot within one step, decision D-24), run
    ``tiltmrac.Controller.step``, send the thrusts
    (SET_ACTUATOR_CONTROL_TARGET) and the tilts (one Dynamixel sync write);
-4. append a log row (the simulator's columns plus the flight's: mode, failsafe bits,
-   loop period, compute time, link ages, servo error bits).
+4. read one servo's present position (round robin) for the next cycles. The read waits for
+   the servo's reply (about 3 ms over the SITL's pseudo-terminal), so it comes after the
+   commands are out, not before: a command computed from the autopilot's newest state then
+   reaches the vehicle within a fraction of a millisecond of the cycle's start
+   (``command_latency_s``) instead of after a bus round trip, which in a loop not synchronized
+   with the autopilot's decides whether it catches the next actuator update or waits a
+   whole period more;
+5. append a log row (the simulator's columns plus the flight's: mode, failsafe bits,
+   loop period, compute time, command latency, link ages, servo error bits).
 
 Failsafes, each logged as an event and a bit of ``failsafe``:
 
@@ -41,10 +47,22 @@ passed at most half a period ago, else at the first deadline on the grid not mor
 a period ago; the deadlines between are skipped, not run back to back (a burst of cycles on
 stale inputs helps no one), so cycles start at least half a period apart. The
 controller is given the measured time of each cycle; ``timing`` counts overruns, skipped
-periods and the worst period. The
+periods and the worst period. 
+Synchronized to the autopilot: when the autopilot's ATTITUDE stream comes at the loop's rate
+(its period on the autopilot's own clock within SYNC_RATE_TOLERANCE of the loop's; configure
+the stream so, e.g. ``mavlink stream -d /dev/ttyS2 -s ATTITUDE -r 150`` on PX4), a cycle starts
+as soon as a new ATTITUDE arrives within SYNC_WINDOW of a period around its deadline (on the
+timer at the window's end if none does, so the failsafes still run every period), and the
+deadline grid slews toward the stream's phase by at most SYNC_SLEW of a period per cycle. A
+loop not synchronized samples the attitude at a random phase of the stream, up to a period
+old, and whether its command then catches the autopilot's next actuator update or waits a
+period more is chance: measured on the SITL vehicle, that one period decided whether the
+mission survived the rope's jerk. The
 loop asks for real-time priority (``raise_priority``: SCHED_FIFO, else a lower nice value,
 else unchanged, logged as the ``priority`` event) so that other work on the companion
-computer cannot starve it.
+computer cannot starve it, and keeps Python's garbage collector from pausing it
+(runtime/flight/gc_policy.py: no full collection in flight, the young generations only in a
+cycle's slack).
 
 A non-finite command never reaches a link: the controller's own guarantee is checked again
 before sending, and a failed check sends the hover trim instead and raises CONTROLLER.
@@ -65,6 +83,7 @@ from tiltmrac import kernels
 from ..sim.plant import SPIN_SIGNS
 from .config import ERROR_BITS
 from .flightlog import MODES
+from .gc_policy import paused_collector
 
 MODE = MODES                        # the state machine's codes in the log's ``mode`` column
 FAILSAFE = {"MOCAP_STALE": 1, "HEARTBEAT_LOST": 2, "ATTITUDE_STALE": 4, "SERVO_ERROR": 8, "CONTROLLER": 16}
@@ -89,6 +108,14 @@ LAND_TIMEOUT_S = 3.0
 RT_PRIORITY = 10
 #: The nice value asked for where SCHED_FIFO is not permitted.
 NICE = -10
+#: Synchronized cycles: a new ATTITUDE within this share of a period before or after a cycle's
+#: deadline starts the cycle ...
+SYNC_WINDOW = 0.5
+#: ... and moves the deadline grid toward the stream's phase by half the difference, at most
+#: this share of a period per cycle (so the loop's rate stays within 1/16 of its own) ...
+SYNC_SLEW = 1.0 / 16.0
+#: ... when the ATTITUDE stream's period is within this share of the loop's.
+SYNC_RATE_TOLERANCE = 0.1
 
 
 def scheduling() -> tuple | None:
@@ -178,7 +205,7 @@ class Runner:
         self.last_mocap_usec = None
         self.last_cycle = None              # monotonic s of the last cycle (the motor model's dt)
         self.priority = None
-        self.timing = {"overruns": 0, "skipped_periods": 0, "worst_period_s": 0.0}
+        self.timing = {"overruns": 0, "skipped_periods": 0, "worst_period_s": 0.0, "synced_cycles": 0}
         self.t0 = None                      # monotonic time the mission started
         self.landing_from = None            # (t, position (3,)) where a landing began
         self.held_position = None           # position held by the blind landing
@@ -200,7 +227,9 @@ class Runner:
 
         The deadline policy of the module docstring; priority: ask for real-time scheduling
         first. Returns cycles, periods (s, between cycle starts), computes (s per cycle) and
-        ``timing`` (overruns, skipped_periods, worst_period_s), also logged as the
+        ``timing`` (overruns, skipped_periods, worst_period_s, synced_cycles (started by
+        a new ATTITUDE), and the collector's
+        gc_collections and gc_worst_s: runtime/flight/gc_policy.py), also logged as the
         ``loop_timing`` event.
         """
         saved = scheduling()
@@ -208,18 +237,18 @@ class Runner:
             self.priority = raise_priority()
             self.event("priority", got=self.priority)
         try:
-            return self._loop(max_s, startup_s)
+            with paused_collector(self.clock) as collector:      # no full collection in flight
+                return self._loop(max_s, startup_s, collector)
         finally:
             restore_scheduling(saved)         # the caller gets its thread back as it gave it
 
-    def _loop(self, max_s, startup_s):
-        start = self.clock()
+    def _loop(self, max_s, startup_s, collector):
+        start = t_begin = self.clock()
         last = None
         k = cycles = 0
-        while self.mode != "done" and self.clock() - start < (min(max_s, startup_s) if self.mode == "idle" else max_s):
-            wait = start + k * self.dt - self.clock()
-            if wait > 0:
-                self.sleep(wait)
+        while self.mode != "done" and self.clock() - t_begin < (min(max_s, startup_s) if self.mode == "idle" else max_s):
+            due = start + k * self.dt
+            arrival = self._await_cycle(due)
             now = self.clock()
             if last is not None:
                 self.periods.append(now - last)
@@ -227,13 +256,48 @@ class Runner:
             self.cycle(now)
             end = self.clock()
             self.computes.append(end - now)
+            if arrival is not None:                   # the grid follows the stream's phase, slowly
+                self.timing["synced_cycles"] += 1
+                start += max(-SYNC_SLEW, min(SYNC_SLEW, 0.5 * (arrival - due) / self.dt)) * self.dt
             k = self._next_cycle(start, k + 1, end)
+            collector.young(start + k * self.dt - self.clock())
             cycles += 1
         tm = self.timing
+        tm.update(collector.stats)
         tm["worst_period_s"] = float(max(self.periods, default=0.0))
         self.event("loop_timing", cycles=cycles, priority=self.priority, **tm)
         return {"cycles": cycles, "periods": np.array(self.periods), "computes": np.array(self.computes),
                 "timing": dict(tm)}
+
+    def _synced(self) -> bool:
+        """Whether cycles start on the autopilot's ATTITUDE: it can be waited for, and it streams
+        at the loop's rate (within SYNC_RATE_TOLERANCE)."""
+        period = getattr(self.autopilot, "attitude_period_s", None)
+        return (hasattr(self.autopilot, "wait_readable") and period is not None
+                and abs(period - self.dt) <= SYNC_RATE_TOLERANCE * self.dt)
+
+    def _await_cycle(self, due: float) -> float | None:
+        """Wait for the cycle due at ``due`` (monotonic s); the time a new ATTITUDE started it, or
+        None when it started on the timer (see "Synchronized to the autopilot" above)."""
+        if not self._synced():
+            wait = due - self.clock()
+            if wait > 0:
+                self.sleep(wait)
+            return None
+        window = SYNC_WINDOW * self.dt
+        seen = self.autopilot.attitude.time_boot_ms if self.autopilot.attitude is not None else None
+        wait = due - window - self.clock()
+        if wait > 0:
+            self.sleep(wait)
+        while True:
+            now = self.clock()
+            self.autopilot.update(now)
+            att = self.autopilot.attitude
+            if att is not None and att.time_boot_ms != seen:
+                return now
+            if now >= due + window:
+                return None
+            self.autopilot.wait_readable(due + window - now)
 
     def _next_cycle(self, start, k, end):
         """The index of the next cycle (due at start + index dt) after a cycle that ended at
@@ -256,13 +320,13 @@ class Runner:
         if now >= self.next_heartbeat and hasattr(self.autopilot, "send_heartbeat"):
             self.autopilot.send_heartbeat()             # the companion's own 1 Hz HEARTBEAT
             self.next_heartbeat = now + 1.0
-        self.tilts.update(now, self.servos.poll_positions())
         self._count_fresh_mocap(now)
         self._check_failsafes(now)
         self._advance_mode(now)
         row = self._base_row(now)
         if self.mode in ("armed", "flying", "landing") or (self.mode == "failsafe" and self.landing_from):
             self._control(now, row)
+        self.tilts.update(now, self.servos.poll_positions())      # after the commands: step 4 above
         self.recorder.append(row)
         self.last_cycle = now
 
@@ -467,6 +531,7 @@ class Runner:
         self.T_cmd, self.alpha_cmd = T, a
         try:
             self.autopilot.send_thrusts(T)
+            row["command_latency_s"] = self.clock() - now
             self.servos.write_goals(a)
         except Exception as err:                      # logged; the failsafes decide what follows
             self.event("link_error", what=str(err))
@@ -493,7 +558,7 @@ class Runner:
             bits |= int(b)
         return {"t": self._t(now), "mode": MODE[self.mode], "failsafe": self.failsafe,
                 "loop_period_s": self.periods[-1] if self.periods else np.nan,
-                "compute_s": self.computes[-1] if self.computes else np.nan,
+                "compute_s": self.computes[-1] if self.computes else np.nan, "command_latency_s": np.nan,
                 "mocap_age_s": mocap_age, "attitude_age_s": att_age, "heartbeat_age_s": hb_age,
                 "servo_error": bits, "status": 0}
 

@@ -72,6 +72,11 @@ AX_MODELS = {12: "AX-12A", 18: "AX-18A", 300: "AX-12W"}
 DEFAULT_LIMIT_RAD = math.pi / 3
 #: Pings per servo in ``open()`` before it is declared missing.
 PING_TRIES = 3
+#: The latency term of the reply timeout while ``open()`` pings and configures the servos
+#: (ms; each try then waits about 2 * 50 + 2 ms). Nothing is in flight yet, so a busy
+#: companion computer's slow first replies are waited for rather than taken for a missing
+#: servo; the loop's reads use the bus's own ``latency_ms``.
+OPEN_LATENCY_MS = 50.0
 
 #: Protocol 1.0 status error byte, bit -> name (ROBOTIS e-manual).
 ERROR_BITS = {0: "input voltage", 1: "angle limit", 2: "overheating", 3: "range",
@@ -164,8 +169,9 @@ class ServoBus:
 
     # -- open / close ------------------------------------------------------------------
     def open(self) -> "ServoBus":
-        """Open the port at ``baud``, ping each servo, enable torque, moving speed 0 (max)."""
-        self._port = _PortHandler(self.port_name, self.latency_ms)
+        """Open the port at ``baud``, ping each servo, enable torque, moving speed 0 (max);
+        replies waited for with OPEN_LATENCY_MS, the loop's with ``latency_ms``."""
+        self._port = _PortHandler(self.port_name, max(self.latency_ms, OPEN_LATENCY_MS))
         self._ph = PacketHandler(1.0)
         try:
             self._open_port()
@@ -174,6 +180,7 @@ class ServoBus:
         except BaseException:
             self._close_port()
             raise
+        self._port.latency_ms = self.latency_ms
         self._sync = GroupSyncWrite(self._port, self._ph, ADDR_GOAL_POSITION, 2)
         return self
 

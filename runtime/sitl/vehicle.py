@@ -33,6 +33,7 @@ import numpy as np
 from tiltmrac import kernels
 
 from .. import params as _params
+from ..flight.gc_policy import paused_collector
 from ..flight.runner import raise_priority
 from ..flight.servos import RAD_PER_TICK, TICKS_MAX
 from ..sim.flight import reference_rows, servo_offsets, sim_config
@@ -175,10 +176,18 @@ class SitlVehicle:
         late wake-ups (due > 1 period), the periods caught up, the periods lost and the worst
         backlog. before_step(): called before every period (the fault plan). priority: ask
         for real-time scheduling for this thread (``raise_priority``: a vehicle's physics
-        never waits for a busy computer), recorded in ``timing["priority"]``.
+        never waits for a busy computer), recorded in ``timing["priority"]``. Python's
+        collector never pauses the loop for a full collection (runtime/flight/gc_policy.py;
+        ``timing["gc_collections"]``, ``timing["gc_worst_s"]``).
         """
         if priority:
             self.timing["priority"] = self._raise_priority()
+        with paused_collector(clock) as collector:       # no full collection while the physics runs
+            k = self._run(duration, clock, sleep, before_step, until, collector)
+        self.timing.update(collector.stats)
+        return k
+
+    def _run(self, duration, clock, sleep, before_step, until, collector):
         start = clock()
         n_total = int(round(duration / self.dt))
         k = 0
@@ -203,6 +212,7 @@ class SitlVehicle:
                 k += 1
                 if until is not None and until():
                     return k
+            collector.young(start + k * self.dt - clock())
         return k
 
     def _raise_priority(self):
