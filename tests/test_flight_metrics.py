@@ -121,3 +121,17 @@ def test_real_flight_metrics_are_not_null(tmp_path):
     # the rows counted are those of the phase, whether or not a failsafe cut the flight short
     counted = json.loads((out / "run.json").read_text())["summary"]["metric_rows"]["counted"]
     assert fl.sum() == counted > 0
+
+
+def test_a_flights_report_shows_its_table_i_as_flown(tmp_path):
+    """``tiltmrac report`` of a flight: Table I with the flight's norms in its column, labelled
+    flown (not simulated), as README's "Flying" shows it."""
+    from tiltmrac.runtime.sim.report import make_report
+
+    _synthetic_flight(tmp_path / "run")
+    make_report([tmp_path / "run"], tmp_path / "report")
+    md = (tmp_path / "report" / "table1.md").read_text()
+    assert md.startswith("# Table I of the paper, flown (scenario: synthetic)")
+    assert "| flown crmrac |" in md and "simulated" not in md.split("## Norms")[0]
+    row = next(line for line in md.splitlines() if "`pos_err_Linf`" in line)
+    assert row.split("|")[3].strip() == "0.1"

@@ -549,12 +549,20 @@ def _paper(value: str, unit: str) -> str:
     return f"{value}{unit}" if unit in ("", "°") else f"{value} {unit}"
 
 
+def _origin(runs: list[Run]) -> str:
+    """"flown" when every run is a flight (its log's meta says source = "flight": ``tiltmrac fly``),
+    "simulated" when none is, "simulated or flown" for a mix."""
+    flown = {r.log.meta.get("source") == "flight" for r in runs}
+    return "flown" if flown == {True} else "simulated" if flown <= {False} else "simulated or flown"
+
+
 def _column(law: str, runs: list[Run]) -> str:
-    """Header of a simulated column; a run that stopped early says so."""
+    """Header of a simulated (or flown) column; a run that stopped early says so."""
     run = next((r for r in runs if r.law == law), None)
+    origin = _origin([run] if run is not None else runs)
     if run is None or run.log.completed:
-        return f"simulated {law}"
-    return f"simulated {law} (stopped: {run.log.failure or 'unknown'})"
+        return f"{origin} {law}"
+    return f"{origin} {law} (stopped: {run.log.failure or 'unknown'})"
 
 
 def _table_md(runs: list[Run], rows: list[dict]) -> list[str]:
@@ -562,7 +570,7 @@ def _table_md(runs: list[Run], rows: list[dict]) -> list[str]:
     laws = [r.law for r in runs]
     extra = [law for law in ("pd", "locked") if law in laws]
     head = ["quantity", "paper (46)", _column("crmrac", runs), "paper (47)", _column("emod", runs),
-            "paper Difference", "simulated ((47) − (46)) / (46)"] + [_column(law, runs) for law in extra]
+            "paper Difference", f"{_origin(runs)} ((47) − (46)) / (46)"] + [_column(law, runs) for law in extra]
     lines = ["| " + " | ".join(head) + " |", "|" + "---|" * len(head)]
     for row in rows:
         unit = f" ({row['sim_unit']})" if row["sim_unit"] else ""
@@ -628,8 +636,9 @@ def _comparison_md(runs: list[Run], comp: list[dict]) -> list[str]:
 def table1_markdown(runs: list[Run], rows, found, comp) -> str:
     """The whole table1.md text."""
     names = ", ".join(sorted({r.log.scenario for r in runs}))
-    lines = [f"# Table I of the paper, simulated (scenario: {names})", "",
-             "Paper values transcribed from Table I (units as printed there); simulated values in the "
+    origin = _origin(runs)
+    lines = [f"# Table I of the paper, {origin} (scenario: {names})", "",
+             f"Paper values transcribed from Table I (units as printed there); {origin} values in the "
              "units of docs/simulation.md. Differences are ((47) − (46)) / (46).", ""]
     lines += _table_md(runs, rows) + _norms_md(found) + _runs_md(runs) + _comparison_md(runs, comp)
     return "\n".join(lines) + "\n"
