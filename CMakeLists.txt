@@ -11,7 +11,8 @@ find_package(Python 3.11 COMPONENTS Interpreter Development.Module REQUIRED)
 find_package(pybind11 CONFIG REQUIRED)
 
 file(GLOB TR_GENERATED_C CONFIGURE_DEPENDS ${CMAKE_SOURCE_DIR}/generated/tr_*.c)
-set(TR_HAND_C ${CMAKE_SOURCE_DIR}/cpp/tr_bvls.c ${CMAKE_SOURCE_DIR}/cpp/tr_allocation.c ${CMAKE_SOURCE_DIR}/cpp/tr_controller.c)
+set(TR_HAND_C ${CMAKE_SOURCE_DIR}/cpp/tr_bvls.c ${CMAKE_SOURCE_DIR}/cpp/tr_allocation.c ${CMAKE_SOURCE_DIR}/cpp/tr_mrac_step.c
+    ${CMAKE_SOURCE_DIR}/cpp/tr_controller.c)
 set(TR_BIND_CPP
     ${CMAKE_SOURCE_DIR}/cpp/module.cpp
     ${CMAKE_SOURCE_DIR}/cpp/bind_allocation.cpp
@@ -34,8 +35,9 @@ target_sources(tr_kernels_f64 PRIVATE ${CMAKE_SOURCE_DIR}/cpp/sim/tr_sim.c ${CMA
 target_include_directories(tr_kernels_f64 PRIVATE ${CMAKE_SOURCE_DIR}/cpp/sim)
 tr_kernel_module(tr_kernels_f32 kernels_f32 TR_REAL_FLOAT)
 
-install(FILES ${CMAKE_SOURCE_DIR}/generated/kernels.pyi DESTINATION tiltmrac)
-install(FILES ${CMAKE_SOURCE_DIR}/generated/kernels.pyi DESTINATION tiltmrac RENAME kernels_f32.pyi)
+install(FILES ${CMAKE_SOURCE_DIR}/generated/kernels.pyi ${CMAKE_SOURCE_DIR}/generated/kernels_f32.pyi DESTINATION tiltmrac)
+# the C interface's field lists as Python data (derive/interface.py): tiltmrac.interface
+install(FILES ${CMAKE_SOURCE_DIR}/generated/interface.py DESTINATION tiltmrac)
 # The package's own __init__: scikit-build-core maps folders by their last name,
 # so the top-level tiltmrac/__init__.py is installed from runtime/package_init.py.
 install(FILES ${CMAKE_SOURCE_DIR}/runtime/package_init.py DESTINATION tiltmrac RENAME __init__.py)

@@ -10,7 +10,7 @@ PY := $(VENV)/bin/python
 PIP := $(VENV)/bin/pip
 STAMPS := .stamps
 
-DERIVE_SRC := $(shell find derive -name '*.py' -o -name '*.jinja')
+DERIVE_SRC := $(shell find derive -name '*.py' -o -name '*.jinja') $(shell find cpp -name '*.pyi')
 # every file below generated/ and cpp/ (a wildcard would list the folder cpp/sim, not its files)
 BUILD_SRC := $(shell find generated cpp -type f) $(shell find runtime derive -name '*.py') CMakeLists.txt pyproject.toml
 

@@ -3,7 +3,7 @@
 Measured side by side in one run on this machine (never as a timed test):
 
   * native C: benchmarks/c/bench_step.c compiled here with gcc -O2 (double) against
-    cpp/tr_controller.c, cpp/tr_allocation.c, cpp/tr_bvls.c and the generated/*.c kernels tr_controller.c uses;
+    cpp/tr_controller.c, cpp/tr_allocation.c, cpp/tr_bvls.c, cpp/tr_mrac_step.c and the generated/*.c kernels tr_controller.c uses;
     median ns per step over batches (clock_gettime), and the instruction count of one step
     from `valgrind --tool=callgrind` (repeatable on a noisy machine) with the inclusive
     count of every function under tr_controller_step;
@@ -41,6 +41,7 @@ from pathlib import Path
 import numpy as np
 
 from machine import cpu_name, write_section  # noqa: E402  (benchmarks/ is on sys.path when run as a script)
+from tiltmrac.interface import STATUS_BITS, STATUS_ERROR_MASK
 
 ROOT = Path(__file__).resolve().parents[1]
 BENCH = ROOT / "BENCHMARKS.md"
@@ -54,10 +55,13 @@ TARGET_PY_RATIO = 3.0        # Python-bound step within 3x of the native one
 TARGET_NUMPY_RATIO = 50.0    # native at least 50x faster than the NumPy path
 TARGET_CASADI_RATIO = 30.0   # native at least 30x faster than the casadi.Function path
 
-# status bits of tr_controller.h
-WARN_THRUST_SATURATED, WARN_TILT_SATURATED, WARN_UNREALIZED, WARN_LOW_THRUST = 1, 2, 4, 8
-WARN_BARRIER_STEP, WARN_BARRIER_SUBSTEP, WARN_OUTSIDE_BARRIER = 16, 32, 64
-ERR_INPUT, ERR_ATTITUDE, ERR_NUMERIC, ERR_MASK = 256, 512, 2048, 0xFF00
+# status bits of tr_cmd.status, as derive/interface.py declares them
+WARN_THRUST_SATURATED, WARN_TILT_SATURATED, WARN_UNREALIZED, WARN_LOW_THRUST = (
+    STATUS_BITS[k] for k in ("THRUST_SATURATED", "TILT_SATURATED", "UNREALIZED", "LOW_THRUST"))
+WARN_BARRIER_STEP, WARN_BARRIER_SUBSTEP, WARN_OUTSIDE_BARRIER = (
+    STATUS_BITS[k] for k in ("BARRIER_STEP", "BARRIER_SUBSTEP", "OUTSIDE_BARRIER"))
+ERR_INPUT, ERR_ATTITUDE, ERR_NUMERIC = (STATUS_BITS[k] for k in ("ERR_INPUT", "ERR_ATTITUDE", "ERR_NUMERIC"))
+ERR_MASK = STATUS_ERROR_MASK
 
 
 # --------------------------------------------------------------------------------------
@@ -320,9 +324,12 @@ class Profiled:
 # --------------------------------------------------------------------------------------
 # native harness: build, run, callgrind
 # --------------------------------------------------------------------------------------
+#: The hand-written C of the control step (cpp/), in the harness's link order.
+HAND_C = ("cpp/tr_controller.c", "cpp/tr_allocation.c", "cpp/tr_bvls.c", "cpp/tr_mrac_step.c")
+
+
 def kernel_sources() -> list[Path]:
-    """The generated/*.c whose kernel tr_controller.c or the harness names (tr_mrac_step through
-    its header)."""
+    """The generated/*.c whose kernel tr_controller.c or the harness names."""
     text = (ROOT / "cpp" / "tr_controller.c").read_text() + HARNESS.read_text()
     return [path for path in sorted((ROOT / "generated").glob("tr_*.c"))
             if re.search(rf"\b{re.escape(path.stem)}\b", text)]
@@ -343,11 +350,11 @@ def compile_cmd(out: Path, opt: str = "-O2", parts: bool = True) -> list[str]:
     rel = lambda p: str(Path(p).relative_to(ROOT))
     defs = ["-DBENCH_MRAC_ADAPTIVE_W"] if w_function() == "tr_mrac_adaptive_w" else []
     defs += ["-DBENCH_HAVE_ADAPT"] if have_adapt() else []
-    step_h = (ROOT / "generated" / "tr_mrac_step.h").read_text()
+    step_h = (ROOT / "cpp" / "tr_mrac_step.h").read_text()
     defs += ["-DBENCH_RK4_BLOCK_ARG"] if re.search(r"tr_mrac_rk4_46\(\s*int\s+block", step_h) else []
     defs += [] if parts else ["-DBENCH_NO_PARTS"]
     return (["gcc", "-std=c99", opt, "-g", "-Wall", "-Wextra", "-Igenerated", "-Icpp"] + defs
-            + [rel(HARNESS), "cpp/tr_controller.c", "cpp/tr_allocation.c", "cpp/tr_bvls.c"] + [rel(p) for p in kernel_sources()]
+            + [rel(HARNESS), *HAND_C] + [rel(p) for p in kernel_sources()]
             + ["-lm", "-o", str(out)])
 
 
@@ -355,8 +362,8 @@ def sources_digest() -> str:
     """sha256 (16 hex) of the C the native step is built from, to tell which version was measured."""
     import hashlib
     h = hashlib.sha256()
-    for p in [HARNESS, ROOT / "cpp" / "tr_controller.c", ROOT / "cpp" / "tr_controller.h", ROOT / "cpp" / "tr_bvls.c", ROOT / "cpp" / "tr_allocation.c",
-              ROOT / "generated" / "tr_mrac_step.h"] + kernel_sources():
+    for p in [HARNESS, ROOT / "cpp" / "tr_controller.h", ROOT / "cpp" / "tr_mrac_step.h",
+              ROOT / "generated" / "tr_interface.h"] + [ROOT / c for c in HAND_C] + kernel_sources():
         h.update(p.read_bytes())
     return h.hexdigest()[:16]
 
@@ -552,7 +559,7 @@ def render(r: dict) -> str:
          "r̄_C = 0, Θ̄ = Θ̂(t0) = 0), law (46), allocation Theorem 4.2, P computed by `tr_controller_init`. "
          f"Status over a batch: {r['status_text']}.", "",
          f"Machine: {r['machine']}.", "",
-         f"C measured: `benchmarks/c/bench_step.c`, `cpp/tr_controller.c`/`.h`, `cpp/tr_allocation.c`, `cpp/tr_bvls.c` and "
+         f"C measured: `benchmarks/c/bench_step.c`, `cpp/tr_controller.h`, {', '.join('`' + c + '`' for c in HAND_C)} and "
          f"{len(r['kernels'])} generated files ({', '.join('`' + k + '`' for k in r['kernels'])}), sha256 "
          f"`{r['digest']}`; w (36) by `{r['w_function']}`."
          + (" **The installed `tiltmrac` extension disagrees with these sources after "

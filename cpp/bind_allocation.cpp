@@ -88,7 +88,7 @@ py::tuple allocate_locked(py::handle u_, py::handle Lx, py::handle Ly, py::handl
   return py::make_tuple(store(T, {4}), store(al, {4}));
 }
 
-// The structured RK4 steps of generated/tr_mrac_step.c, as the controller calls them.
+// The structured RK4 steps of cpp/tr_mrac_step.c, as the controller calls them.
 py::object structured_rk4(bool law46, py::handle theta_hat_, py::handle e_, py::handle phi_, py::handle theta_bar_,
                           py::handle P_, py::handle M_, py::handle gamma_, py::handle h_max_, py::handle sigma_,
                           py::handle p_, py::handle dt_) {
@@ -130,13 +130,13 @@ void bind_allocation(py::module_& m) {
         },
         py::arg("theta_hat"), py::arg("e"), py::arg("phi"), py::arg("theta_bar"), py::arg("P"), py::arg("M"),
         py::arg("gamma"), py::arg("h_max"), py::arg("sigma"), py::arg("p"), py::arg("dt"),
-        "mrac_rk4 through the structured loops of generated/tr_mrac_step.c (what the controller runs).");
+        "mrac_rk4 through the structured loops of cpp/tr_mrac_step.c (what the controller runs).");
   m.def("emod_rk4_structured",
         [](py::handle th, py::handle e, py::handle phi, py::handle P, py::handle g, py::handle s, py::handle dt) {
           return structured_rk4(false, th, e, phi, py::none(), P, py::none(), g, py::none(), s, py::none(), dt);
         },
         py::arg("theta_hat"), py::arg("e"), py::arg("phi"), py::arg("P"), py::arg("gamma"), py::arg("sigma"),
-        py::arg("dt"), "emod_rk4 through the structured loops of generated/tr_mrac_step.c.");
+        py::arg("dt"), "emod_rk4 through the structured loops of cpp/tr_mrac_step.c.");
   m.def("allocate", &allocate, py::arg("u"), py::arg("Lx"), py::arg("Ly"), py::arg("Lz"), py::arg("kT"),
         py::arg("equal_tilt"),
         "Thrusts T (4,) N and tilts alpha (4,) rad realizing u (5,) = [u5, u1, u2, u3, u4].\n\n"

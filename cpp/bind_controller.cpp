@@ -24,26 +24,19 @@ struct Field {
   py::ssize_t numel() const { return rows == 0 ? 1 : rows * (cols == 0 ? 1 : cols); }
 };
 
-#define TR_FIELD(T, f, r, c) Field{#f, offsetof(T, f), r, c, false}
-const std::vector<Field> kParamFields = {
-    TR_FIELD(tr_params, Lx, 0, 0),        TR_FIELD(tr_params, Ly, 0, 0),         TR_FIELD(tr_params, Lz, 0, 0),
-    TR_FIELD(tr_params, k, 0, 0),         TR_FIELD(tr_params, kT, 0, 0),         TR_FIELD(tr_params, m, 0, 0),
-    TR_FIELD(tr_params, g, 0, 0),         TR_FIELD(tr_params, r_C, 3, 0),        TR_FIELD(tr_params, I, 3, 3),
-    TR_FIELD(tr_params, J, 3, 0),         TR_FIELD(tr_params, KP, 6, 6),         TR_FIELD(tr_params, KD, 6, 6),
-    Field{"P", offsetof(tr_params, P), 12, 12, true},
-    TR_FIELD(tr_params, Q1, 12, 12),      TR_FIELD(tr_params, M, 12, 12),        TR_FIELD(tr_params, gamma, 39, 0),
-    TR_FIELD(tr_params, theta_bar, 39, 6), TR_FIELD(tr_params, theta0, 39, 6),   TR_FIELD(tr_params, h_max, 0, 0),
-    TR_FIELD(tr_params, sigma, 0, 0),     TR_FIELD(tr_params, p, 0, 0),          TR_FIELD(tr_params, kappa, 0, 0),
-    TR_FIELD(tr_params, dt, 0, 0),        TR_FIELD(tr_params, T_max, 0, 0),      TR_FIELD(tr_params, alpha_max, 0, 0),
-    TR_FIELD(tr_params, theta_max, 0, 0), TR_FIELD(tr_params, phi_filter_hz, 0, 0)};
-const std::vector<Field> kMeasFields = {TR_FIELD(tr_meas, q, 6, 0),         TR_FIELD(tr_meas, qdot, 6, 0),
-                                        TR_FIELD(tr_meas, alpha, 4, 0),     TR_FIELD(tr_meas, alpha_dot, 4, 0),
-                                        TR_FIELD(tr_meas, Omega, 4, 0),     TR_FIELD(tr_meas, Omega_dot, 4, 0)};
-const std::vector<Field> kRefFields = {
-    TR_FIELD(tr_ref, r, 3, 0),        TR_FIELD(tr_ref, r_dot, 3, 0),     TR_FIELD(tr_ref, r_ddot, 3, 0),
-    TR_FIELD(tr_ref, theta, 0, 0),    TR_FIELD(tr_ref, theta_dot, 0, 0), TR_FIELD(tr_ref, theta_ddot, 0, 0),
-    TR_FIELD(tr_ref, psi, 0, 0),      TR_FIELD(tr_ref, psi_dot, 0, 0),   TR_FIELD(tr_ref, psi_ddot, 0, 0)};
-#undef TR_FIELD
+// The tables of generated/tr_interface.h (derive/interface.py), one Field per real field.
+#define TR_PARAM_FIELD_(f, r, c, opt) Field{#f, offsetof(tr_params, f), r, c, opt != 0},
+#define TR_MEAS_FIELD_(f, r, c) Field{#f, offsetof(tr_meas, f), r, c, false},
+#define TR_REF_FIELD_(f, r, c) Field{#f, offsetof(tr_ref, f), r, c, false},
+#define TR_CMD_FIELD_(f, r, c) Field{#f, offsetof(tr_cmd, f), r, c, false},
+const std::vector<Field> kParamFields = {TR_PARAMS_REAL_FIELDS(TR_PARAM_FIELD_)};
+const std::vector<Field> kMeasFields = {TR_MEAS_REAL_FIELDS(TR_MEAS_FIELD_)};
+const std::vector<Field> kRefFields = {TR_REF_REAL_FIELDS(TR_REF_FIELD_)};
+const std::vector<Field> kCmdFields = {TR_CMD_REAL_FIELDS(TR_CMD_FIELD_)};
+#undef TR_PARAM_FIELD_
+#undef TR_MEAS_FIELD_
+#undef TR_REF_FIELD_
+#undef TR_CMD_FIELD_
 
 casadi_real* at(void* base, const Field& f) {
   return reinterpret_cast<casadi_real*>(static_cast<char*>(base) + f.offset);
@@ -112,7 +105,10 @@ tr_params params_from(const py::dict& d) {
   tr_params p{};
   for (auto item : d) {
     const std::string key = py::str(item.first);
-    bool known = key == "law" || key == "alloc" || key == "adapt";
+    bool known = false;
+#define TR_KNOWN_(name, ctype) known = known || key == #name;
+    TR_PARAMS_ENUM_FIELDS(TR_KNOWN_)
+#undef TR_KNOWN_
     for (auto& f : kParamFields) known = known || key == f.name;
     if (!known) throw py::value_error("controller parameters: unknown key '" + key + "'");
   }
@@ -123,9 +119,9 @@ tr_params params_from(const py::dict& d) {
     }
     assign("controller parameters", f, d[f.name], &p);
   }
-  p.law = enum_value(d, "law", {"none", "mrac", "emod"});
-  p.alloc = enum_value(d, "alloc", {"independent", "equal", "bounded", "locked"});  // tr_alloc order
-  p.adapt = enum_value(d, "adapt", {"blocks", "full"});
+#define TR_ENUM_(name, ctype) p.name = enum_value(d, #name, {TR_CHOICES_##name});  // in ctype order
+  TR_PARAMS_ENUM_FIELDS(TR_ENUM_)
+#undef TR_ENUM_
   return p;
 }
 
@@ -171,13 +167,9 @@ void bind_struct(py::class_<S>& cls, const std::vector<Field>& fields, const cha
   }
 }
 
-const std::vector<std::pair<int32_t, const char*>> kStatusNames = {
-    {TR_WARN_THRUST_SATURATED, "THRUST_SATURATED"}, {TR_WARN_TILT_SATURATED, "TILT_SATURATED"},
-    {TR_WARN_UNREALIZED, "UNREALIZED"},             {TR_WARN_LOW_THRUST, "LOW_THRUST"},
-    {TR_WARN_BARRIER_STEP, "BARRIER_STEP"},         {TR_WARN_BARRIER_SUBSTEP, "BARRIER_SUBSTEP"},
-    {TR_WARN_OUTSIDE_BARRIER, "OUTSIDE_BARRIER"},   {TR_ERR_INPUT, "ERR_INPUT"},
-    {TR_ERR_ATTITUDE, "ERR_ATTITUDE"},              {TR_ERR_ADAPT_STEP, "ERR_ADAPT_STEP"},
-    {TR_ERR_NUMERIC, "ERR_NUMERIC"}};
+#define TR_STATUS_NAME_(flag, bit) {bit, #flag},
+const std::vector<std::pair<int32_t, const char*>> kStatusNames = {TR_STATUS_BITS(TR_STATUS_NAME_)};
+#undef TR_STATUS_NAME_
 
 // {name: {lo, hi, lo_open, hi_open, scope, unit, why}} of every field with a range (the C table).
 py::dict param_ranges() {
@@ -197,24 +189,21 @@ py::dict param_ranges() {
 }  // namespace
 
 void bind_controller(py::module_& m) {
-  py::class_<tr_meas> meas(m, "Measurement", py::module_local(), "Measurements of one sample (tr_meas): q, qdot (6,), alpha, alpha_dot, Omega, Omega_dot (4,).");
+  py::class_<tr_meas> meas(m, "Measurement", py::module_local(), "Measurements of one sample (tr_meas; fields: derive/interface.py, the stub).");
   bind_struct(meas, kMeasFields, "Measurement");
-  py::class_<tr_ref> ref(m, "Reference", py::module_local(), "Reference of one sample (tr_ref): r, r_dot, r_ddot (3,); theta, psi and their rates.");
+  py::class_<tr_ref> ref(m, "Reference", py::module_local(), "Reference of one sample (tr_ref; fields: derive/interface.py, the stub).");
   bind_struct(ref, kRefFields, "Reference");
 
   py::class_<tr_cmd> cmd(m, "Command", py::module_local(),
-                         "One step's command (tr_cmd): T (4,) N, alpha (4,) rad, u (5,), v (6,), phi_ref, h, V, "
-                         "dtheta_norm, status (bits), ok, flags().");
-  cmd.def_property_readonly("T", [](py::object s) { return view(s, s.cast<tr_cmd&>().T, 4, false); })
-      .def_property_readonly("alpha", [](py::object s) { return view(s, s.cast<tr_cmd&>().alpha, 4, false); })
-      .def_property_readonly("u", [](py::object s) { return view(s, s.cast<tr_cmd&>().u, 5, false); })
-      .def_property_readonly("v", [](py::object s) { return view(s, s.cast<tr_cmd&>().v, 6, false); })
-      .def_property_readonly("e", [](py::object s) { return view(s, s.cast<tr_cmd&>().e, 12, false); })
-      .def_property_readonly("phi_ref", [](const tr_cmd& c) { return static_cast<double>(c.phi_ref); })
-      .def_property_readonly("h", [](const tr_cmd& c) { return static_cast<double>(c.h); })
-      .def_property_readonly("V", [](const tr_cmd& c) { return static_cast<double>(c.V); })
-      .def_property_readonly("dtheta_norm", [](const tr_cmd& c) { return static_cast<double>(c.dtheta_norm); })
-      .def_readonly("status", &tr_cmd::status)
+                         "One step's command (tr_cmd; fields: derive/interface.py, the stub), read-only; ok, "
+                         "flags(), copy().");
+  for (const Field& f : kCmdFields) {
+    if (f.rows == 0)
+      cmd.def_property_readonly(f.name, [f](tr_cmd& c) { return static_cast<double>(*at(&c, f)); });
+    else
+      cmd.def_property_readonly(f.name, [f](py::object s) { return view(s, at(&s.cast<tr_cmd&>(), f), f.numel(), false); });
+  }
+  cmd      .def_readonly("status", &tr_cmd::status)
       .def_property_readonly("ok", [](const tr_cmd& c) { return (c.status & TR_ERR_MASK) == 0; })
       .def("flags", [](const tr_cmd& c) {
         py::list out;
@@ -255,17 +244,17 @@ void bind_controller(py::module_& m) {
            py::arg("t"), py::arg("meas"), py::arg("ref"), py::return_value_policy::reference_internal,
            "One step at time t (s): returns the controller's Command (overwritten by the next step).")
       .def_property_readonly("theta_hat", [](const Controller& c) {
-        py::array_t<double> out({39, 6});
+        py::array_t<double> out({TR_NPHI, TR_NTHETA_COLS});
         auto v = out.mutable_unchecked<2>();
-        for (int i = 0; i < 39; ++i)
-          for (int j = 0; j < 6; ++j) v(i, j) = static_cast<double>(c.state().theta_hat[i + 39 * j]);
+        for (int i = 0; i < TR_NPHI; ++i)
+          for (int j = 0; j < TR_NTHETA_COLS; ++j) v(i, j) = static_cast<double>(c.state().theta_hat[i + TR_NPHI * j]);
         return out;
       }, "Theta_hat (39, 6), a copy.")
       .def_property_readonly("P", [](const Controller& c) {
-        py::array_t<double> out({12, 12});
+        py::array_t<double> out({TR_NE, TR_NE});
         auto v = out.mutable_unchecked<2>();
-        for (int i = 0; i < 12; ++i)
-          for (int j = 0; j < 12; ++j) v(i, j) = static_cast<double>(c.state().par.P[12 * i + j]);
+        for (int i = 0; i < TR_NE; ++i)
+          for (int j = 0; j < TR_NE; ++j) v(i, j) = static_cast<double>(c.state().par.P[TR_NE * i + j]);
         return out;
       }, "P of (40) the controller uses (12, 12).")
       .def_property_readonly("steps", [](const Controller& c) { return c.state().steps; });

@@ -16,14 +16,6 @@
 #include "tr_mrac_step.h"
 
 #define TR_PI TR_C(3.14159265358979323846)
-#define TR_WORK 256 /* >= every TR_*_SZ_W used here (checked below) */
-
-typedef char tr_work_fits_[(TR_BETA_SZ_W <= TR_WORK && sizeof(((tr_controller*)0)->work) >= TR_WORK * sizeof(casadi_real) && TR_BARRIER_V_SZ_W <= TR_WORK && 
-                            TR_REGRESSOR_SZ_W <= TR_WORK && TR_ALLOCATE_INDEPENDENT_SZ_W <= TR_WORK &&
-                            TR_LYAPUNOV_P_SZ_W <= TR_WORK)
-                               ? 1
-                               : -1];
-
 typedef int (*tr_kernel)(const casadi_real** arg, casadi_real** res, int* iw, casadi_real* w, int mem);
 
 /* Calls a generated kernel with the state's work space (all kernels here need no iw). */
@@ -32,14 +24,17 @@ static void tr_run(tr_controller* c, tr_kernel f, const casadi_real** arg, casad
   (void)f(arg, res, iw, c->work, 0);
 }
 
-static const char tr_fields[][16] = { /* char arrays, not pointers: pure read-only data */
-    "Lx", "Ly", "Lz", "k", "kT", "m", "g", "r_C", "I", "J", "KP", "KD", "P", "Q1", "M", "gamma", "theta_bar",
-    "theta0", "h_max", "sigma", "p", "kappa", "dt", "T_max", "alpha_max", "theta_max", "phi_filter_hz", "law",
-    "alloc", "adapt"};
-enum {
-  F_LX = 1, F_LY, F_LZ, F_K, F_KT, F_M, F_G, F_RC, F_I, F_J, F_KP, F_KD, F_P, F_Q1, F_MM, F_GAMMA, F_THETA_BAR,
-  F_THETA0, F_HMAX, F_SIGMA, F_P_EXP, F_KAPPA, F_DT, F_TMAX, F_ALPHA_MAX, F_THETA_MAX, F_PHI_HZ, F_LAW, F_ALLOC, F_ADAPT
-};
+/* tr_run of kernel f (tr_<name>), refused at compile time unless f's sizes (tr_<name>_SZ_*,
+ * generated/tr_dims.h) fit the work space, the one iw entry and the arg, res arrays given. */
+#define TR_RUN(c, f, arg, res)                                                                       \
+  ((void)sizeof(char[(f##_SZ_W <= TR_WORK && f##_SZ_IW <= 1 &&                                     \
+                      f##_SZ_ARG <= (int)(sizeof arg / sizeof arg[0]) &&                            \
+                      f##_SZ_RES <= (int)(sizeof res / sizeof res[0])) ? 1 : -1]),                  \
+   tr_run(c, f, arg, res))
+
+#define TR_NAME_(name) #name,
+static const char tr_fields[][TR_FIELD_NAME_SIZE] = {TR_PARAMS_FIELDS(TR_NAME_)}; /* pure read-only data */
+#undef TR_NAME_
 
 const char* tr_controller_field_name(int code) {
   return (code >= 1 && code <= (int)(sizeof tr_fields / sizeof tr_fields[0])) ? tr_fields[code - 1] : "";
@@ -49,108 +44,16 @@ const char* tr_controller_field_name(int code) {
  * (tr_controller_init, the Python binding, runtime/params.py through it, the firmware). They are
  * wide: any multirotor from a 1 g micro air vehicle to a 100 kg lifter fits; what they keep out
  * are values no airframe has, at which a step cannot give a finite command. */
-#define TR_E TR_RANGE_ENTRIES
-#define TR_D TR_RANGE_DIAGONAL
-#define TR_N TR_RANGE_NONE
 typedef struct {
   casadi_real lo, hi;
   int8_t lo_open, hi_open, scope;
 } tr_bounds;
-static const tr_bounds tr_ranges[] = { /* lo, hi, lo_open, hi_open, scope */
-    {TR_C(0.0), TR_C(5.0), 1, 0, TR_E},                     /* Lx */
-    {TR_C(0.0), TR_C(5.0), 1, 0, TR_E},                     /* Ly */
-    {TR_C(0.0), TR_C(5.0), 0, 0, TR_E},                     /* Lz */
-    {TR_C(1e-9), TR_C(1.0), 0, 0, TR_E},                    /* k */
-    {TR_C(0.0), TR_C(0.5), 1, 0, TR_E},                     /* kT */
-    {TR_C(1e-3), TR_C(100.0), 0, 0, TR_E},                  /* m */
-    {TR_C(1.0), TR_C(25.0), 0, 0, TR_E},                    /* g */
-    {TR_C(-5.0), TR_C(5.0), 0, 0, TR_E},                    /* r_C */
-    {TR_C(1e-7), TR_C(1e3), 0, 0, TR_D},                    /* I */
-    {TR_C(0.0), TR_C(1.0), 0, 0, TR_E},                     /* J */
-    {TR_C(0.0), TR_C(1e4), 1, 0, TR_D},                     /* KP */
-    {TR_C(0.0), TR_C(1e3), 1, 0, TR_D},                     /* KD */
-    {TR_C(0.0), TR_C(0.0), 0, 0, TR_N},                     /* P */
-    {TR_C(1e-6), TR_C(1e6), 0, 0, TR_D},                    /* Q1 */
-    {TR_C(1e-6), TR_C(1e6), 0, 0, TR_D},                    /* M */
-    {TR_C(1e-6), TR_C(1e9), 0, 0, TR_E},                    /* gamma */
-    {TR_C(-1e6), TR_C(1e6), 0, 0, TR_E},                    /* theta_bar */
-    {TR_C(-1e6), TR_C(1e6), 0, 0, TR_E},                    /* theta0 */
-    {TR_C(1e-9), TR_C(1e9), 0, 0, TR_E},                    /* h_max */
-    {TR_C(0.0), TR_C(1e3), 0, 0, TR_E},                     /* sigma */
-    {TR_C(1.0), TR_C(10.0), 0, 0, TR_E},                    /* p */
-    {TR_C(0.0), TR_C(1e3), 1, 0, TR_E},                     /* kappa */
-    {TR_C(1e-4), TR_C(0.1), 0, 0, TR_E},                    /* dt */
-    {TR_C(0.0), TR_C(1e4), 1, 0, TR_E},                     /* T_max */
-    {TR_C(0.0), TR_C(1.5707963267948966), 1, 0, TR_E},      /* alpha_max */
-    {TR_C(0.0), TR_C(1.5707963267948966), 1, 1, TR_E},      /* theta_max */
-    {TR_C(0.0), TR_C(1e3), 1, 0, TR_E},                     /* phi_filter_hz */
-    {TR_C(0.0), TR_C(0.0), 0, 0, TR_N},                     /* law */
-    {TR_C(0.0), TR_C(0.0), 0, 0, TR_N},                     /* alloc */
-    {TR_C(0.0), TR_C(0.0), 0, 0, TR_N}};                    /* adapt */
-#undef TR_E
-#undef TR_D
-#undef TR_N
-static const char tr_range_texts[][3][104] = { /* unit, why (of the range), rule (beyond it); tr_ranges order */
-    {"m", "rotor arm of a multirotor: centimetres to a few metres",
-     ""}, /* Lx */
-    {"m", "rotor arm of a multirotor: centimetres to a few metres",
-     ""}, /* Ly */
-    {"m", "rotor plane above A: zero to a few metres",
-     ""}, /* Lz */
-    {"N s^2", "T = k Omega^2 (rad/s): 1e-9 for a 3 cm propeller, 1 far beyond a 2 m one",
-     ""}, /* k */
-    {"m", "drag torque per thrust: 0.01-0.05 m for real propellers",
-     ""}, /* kT */
-    {"kg", "from a 1 g micro air vehicle to a 100 kg heavy-lift multirotor",
-     ""}, /* m */
-    {"m/s^2", "surface gravity from the Moon (1.62) to Jupiter (24.8)",
-     ""}, /* g */
-    {"m", "the centre of mass lies within the airframe (arms <= 5 m)",
-     ""}, /* r_C */
-    {"kg m^2", "a 27 g quadcopter has 1.4e-5, a 100 kg one over 3 m about 1e2",
-     "be finite, symmetric and positive definite"}, /* I */
-    {"kg m^2", "propeller inertia: 0 (massless) to far beyond a 2 m blade",
-     ""}, /* J */
-    {"1/s^2", "PD gain: a natural frequency sqrt(KP) below 100 rad/s, far beyond any airframe's",
-     "be finite, symmetric and positive definite"}, /* KP */
-    {"1/s", "PD gain: a damping rate below 1000 1/s, far beyond any airframe's",
-     "be finite, symmetric and positive definite"}, /* KD */
-    {"", "",
-     "be finite and solve (40) for KP, KD, Q1, or be all zero with KP, KD, Q1 diagonal (init computes it)"}, /* P */
-    {"", "a weight of (40): six decades either side of 1 cover any choice of units",
-     "be finite, symmetric and positive definite"}, /* Q1 */
-    {"", "a weight of (38): six decades either side of 1 cover any choice of units",
-     "be finite, symmetric and positive definite"}, /* M */
-    {"", "adaptation rate: below 1e-6 nothing adapts, above 1e9 one step jumps",
-     ""}, /* gamma */
-    {"", "acceleration-level gain (D-5): 1e6 m/s^2 per unit of Phi is no airframe's",
-     "be zero outside the block structure of (18) when adapt is blocks (D-19)"}, /* theta_bar */
-    {"", "acceleration-level gain (D-5): 1e6 m/s^2 per unit of Phi is no airframe's",
-     "be zero outside the block structure of (18) when adapt is blocks, and inside the set (37) at e = 0"}, /* theta0 */
-    {"", "barrier level of (38): h compares it with e^T M e, finite within nine decades of 1",
-     ""}, /* h_max */
-    {"", "robustness gain of (46), (47): leakage faster than 1e3 erases any adaptation",
-     ""}, /* sigma */
-    {"", "exponent of (46): a power of the norm of e^T P B, finite in double up to 10",
-     "be a natural number"}, /* p */
-    {"N", "thrust threshold of mu_kappa, a fraction of the hover thrust",
-     "be below the hover thrust m g"}, /* kappa */
-    {"s", "control period: from a 10 kHz to a 10 Hz loop",
-     ""}, /* dt */
-    {"N", "per-propeller thrust limit: up to a tonne",
-     ""}, /* T_max */
-    {"rad", "tilt limit in (0, pi/2]",
-     ""}, /* alpha_max */
-    {"rad", "pitch limit below pi/2, where Gamma(q) is singular",
-     ""}, /* theta_max */
-    {"Hz", "phi_ref filter bandwidth; also bounded by dt and r_C (the rule)",
-     "keep 2 pi f dt <= 0.8 (a stable filter) and (2 pi f)^2 |r_C| <= g / 2 (D-9)"}, /* phi_filter_hz */
-    {"", "",
-     "be none, mrac or emod"}, /* law */
-    {"", "",
-     "be independent, equal, bounded or locked (locked: a regular untilted allocation)"}, /* alloc */
-    {"", "",
-     "be blocks or full"} /* adapt */};
+#define TR_BOUNDS_(name, lo, hi, lo_open, hi_open, scope) {lo, hi, lo_open, hi_open, scope},
+static const tr_bounds tr_ranges[] = {TR_PARAMS_RANGES(TR_BOUNDS_)};
+#undef TR_BOUNDS_
+#define TR_TEXTS_(name, unit, why, rule) {unit, why, rule},
+static const char tr_range_texts[][3][TR_FIELD_TEXT_SIZE] = {TR_PARAMS_TEXTS(TR_TEXTS_)}; /* unit, why, rule */
+#undef TR_TEXTS_
 typedef char tr_ranges_match_fields_[(sizeof tr_ranges / sizeof tr_ranges[0] == sizeof tr_fields / sizeof tr_fields[0] &&
                                       sizeof tr_range_texts / sizeof tr_range_texts[0] == sizeof tr_fields / sizeof tr_fields[0])
                                          ? 1
@@ -173,32 +76,12 @@ static const casadi_real* tr_field_values(const tr_params* p, int code, int* n, 
   *dim = 0;
   *n = 1;
   switch (code) {
-    case F_LX: return &p->Lx;
-    case F_LY: return &p->Ly;
-    case F_LZ: return &p->Lz;
-    case F_K: return &p->k;
-    case F_KT: return &p->kT;
-    case F_M: return &p->m;
-    case F_G: return &p->g;
-    case F_RC: *n = 3; return p->r_C;
-    case F_I: *n = 9, *dim = 3; return p->I;
-    case F_J: *n = 3; return p->J;
-    case F_KP: *n = 36, *dim = 6; return p->KP;
-    case F_KD: *n = 36, *dim = 6; return p->KD;
-    case F_Q1: *n = 144, *dim = 12; return p->Q1;
-    case F_MM: *n = 144, *dim = 12; return p->M;
-    case F_GAMMA: *n = 39; return p->gamma;
-    case F_THETA_BAR: *n = TR_NTHETA_; return p->theta_bar;
-    case F_THETA0: *n = TR_NTHETA_; return p->theta0;
-    case F_HMAX: return &p->h_max;
-    case F_SIGMA: return &p->sigma;
-    case F_P_EXP: return &p->p;
-    case F_KAPPA: return &p->kappa;
-    case F_DT: return &p->dt;
-    case F_TMAX: return &p->T_max;
-    case F_ALPHA_MAX: return &p->alpha_max;
-    case F_THETA_MAX: return &p->theta_max;
-    case F_PHI_HZ: return &p->phi_filter_hz;
+#define TR_VALUES_(name, rows, cols, opt)                        \
+  case TR_FIELD_##name:                                          \
+    *n = (rows ? rows : 1) * (cols ? cols : 1), *dim = rows == cols ? cols : 0; \
+    return (const casadi_real*)&p->name;
+    TR_PARAMS_REAL_FIELDS(TR_VALUES_)
+#undef TR_VALUES_
     default: *n = 0; return 0;
   }
 }
@@ -243,7 +126,7 @@ static void tr_transpose(const casadi_real* a, int rows, int cols, casadi_real* 
 
 /* Symmetric (to a relative tolerance) and positive definite (Cholesky), n <= 12, row-major. */
 static int tr_spd(const casadi_real* a, int n) {
-  casadi_real L[144], scale = TR_C(0.0);
+  casadi_real L[TR_NE * TR_NE], scale = TR_C(0.0);
   int i, j, k;
   for (i = 0; i < n * n; ++i) scale = TR_FMAX(scale, TR_FABS(a[i]));
   if (!(scale > TR_C(0.0))) return 0;
@@ -288,13 +171,13 @@ static void tr_lyapunov_diagonal(tr_controller* c, const tr_params* p, casadi_re
   {
     const casadi_real* arg[3] = {kp, kd, q1};
     casadi_real* res[1] = {P}; /* symmetric: row- and column-major agree */
-    tr_run(c, tr_lyapunov_p, arg, res);
+    TR_RUN(c, tr_lyapunov_p, arg, res);
   }
 }
 
 /* max |A_ref^T P + P A_ref + Q_1| <= tol max|Q_1| (row-major P, Q_1). */
 static int tr_lyapunov_residual_ok(const tr_params* p, const casadi_real* P) {
-  casadi_real A[144], worst = TR_C(0.0), scale = TR_C(0.0);
+  casadi_real A[TR_NE * TR_NE], worst = TR_C(0.0), scale = TR_C(0.0);
   int i, j, k;
   memset(A, 0, sizeof A);
   for (i = 0; i < 6; ++i) {
@@ -311,7 +194,7 @@ static int tr_lyapunov_residual_ok(const tr_params* p, const casadi_real* P) {
   {
     /* rounding of 24-term sums of |A| |P| products, with a wide safety factor */
     casadi_real pmax = TR_C(0.0), amax = TR_C(1.0);
-    for (i = 0; i < 144; ++i) pmax = TR_FMAX(pmax, TR_FABS(P[i])), amax = TR_FMAX(amax, TR_FABS(A[i]));
+    for (i = 0; i < TR_NE * TR_NE; ++i) pmax = TR_FMAX(pmax, TR_FABS(P[i])), amax = TR_FMAX(amax, TR_FABS(A[i]));
     return worst <= TR_C(1e3) * TR_REAL_EPS * (TR_C(24.0) * amax * pmax + scale);
   }
 }
@@ -321,48 +204,48 @@ static int tr_validate(tr_controller* c, const tr_params* p, casadi_real* P) {
   const int out_of_range = tr_controller_check_ranges(p, 0, 0); /* also every non-finite entry */
   if (out_of_range) return out_of_range;
   /* the ranges of a matrix bound its diagonal; the rest must be finite and make it symmetric PD */
-  if (!tr_finite(p->I, 9) || !tr_spd(p->I, 3)) return F_I;
-  if (!tr_finite(p->KP, 36) || !tr_spd(p->KP, 6)) return F_KP;
-  if (!tr_finite(p->KD, 36) || !tr_spd(p->KD, 6)) return F_KD;
-  if (!tr_finite(p->Q1, 144) || !tr_spd(p->Q1, 12)) return F_Q1;
-  if (!tr_finite(p->P, 144)) return F_P;
+  if (!tr_finite(p->I, 9) || !tr_spd(p->I, 3)) return TR_FIELD_I;
+  if (!tr_finite(p->KP, TR_NQ * TR_NQ) || !tr_spd(p->KP, TR_NQ)) return TR_FIELD_KP;
+  if (!tr_finite(p->KD, TR_NQ * TR_NQ) || !tr_spd(p->KD, TR_NQ)) return TR_FIELD_KD;
+  if (!tr_finite(p->Q1, TR_NE * TR_NE) || !tr_spd(p->Q1, TR_NE)) return TR_FIELD_Q1;
+  if (!tr_finite(p->P, TR_NE * TR_NE)) return TR_FIELD_P;
   memcpy(P, p->P, sizeof p->P);
-  if (tr_all_zero(P, 144)) {
-    if (!(tr_is_diagonal(p->KP, 6) && tr_is_diagonal(p->KD, 6) && tr_is_diagonal(p->Q1, 12))) return F_P;
+  if (tr_all_zero(P, TR_NE * TR_NE)) {
+    if (!(tr_is_diagonal(p->KP, 6) && tr_is_diagonal(p->KD, 6) && tr_is_diagonal(p->Q1, 12))) return TR_FIELD_P;
     tr_lyapunov_diagonal(c, p, P);
   }
-  if (!tr_spd(P, 12) || !tr_lyapunov_residual_ok(p, P)) return F_P;
-  if (!tr_finite(p->M, 144) || !tr_spd(p->M, 12)) return F_MM;
-  if (!(p->p == TR_FLOOR(p->p))) return F_P_EXP;
+  if (!tr_spd(P, 12) || !tr_lyapunov_residual_ok(p, P)) return TR_FIELD_P;
+  if (!tr_finite(p->M, TR_NE * TR_NE) || !tr_spd(p->M, TR_NE)) return TR_FIELD_M;
+  if (!(p->p == TR_FLOOR(p->p))) return TR_FIELD_p;
   /* mu_kappa counts a vertical demand at or below kappa as no thrust: hover must not be one */
-  if (!(p->kappa < p->m * p->g)) return F_KAPPA;
+  if (!(p->kappa < p->m * p->g)) return TR_FIELD_kappa;
   {
     /* the filter's discretization is stable for wn dt < 0.83; and phi_ref_ddot feeds back into
        v_tran through -m R r_C^x omega_dot_ref with a loop gain of about wn^2 |r_C| / g (D-9) */
     const casadi_real wn = TR_C(2.0) * TR_PI * p->phi_filter_hz;
     const casadi_real rc = TR_SQRT(p->r_C[0] * p->r_C[0] + p->r_C[1] * p->r_C[1] + p->r_C[2] * p->r_C[2]);
     if (!(wn * p->dt <= TR_C(0.8) && wn * wn * rc <= TR_C(0.5) * p->g))
-      return F_PHI_HZ;
+      return TR_FIELD_phi_filter_hz;
   }
-  if (p->law < TR_LAW_NONE || p->law > TR_LAW_EMOD) return F_LAW;
-  if (p->alloc < TR_ALLOC_INDEPENDENT || p->alloc > TR_ALLOC_LOCKED) return F_ALLOC;
-  if (p->adapt != TR_ADAPT_BLOCKS && p->adapt != TR_ADAPT_FULL) return F_ADAPT;
+  if (p->law < TR_LAW_NONE || p->law > TR_LAW_EMOD) return TR_FIELD_law;
+  if (p->alloc < TR_ALLOC_INDEPENDENT || p->alloc > TR_ALLOC_LOCKED) return TR_FIELD_alloc;
+  if (p->adapt != TR_ADAPT_BLOCKS && p->adapt != TR_ADAPT_FULL) return TR_FIELD_adapt;
   if (p->adapt == TR_ADAPT_BLOCKS) {
     /* row-major 39 x 6: entry (i, j) outside the blocks of (18) must be zero */
-    for (i = 0; i < TR_NTHETA_; ++i)
-      if (((i / 6) < 9) != ((i % 6) < 3)) {
-        if (p->theta_bar[i] != TR_C(0.0)) return F_THETA_BAR;
-        if (p->theta0[i] != TR_C(0.0)) return F_THETA0;
+    for (i = 0; i < TR_NTHETA; ++i)
+      if (((i / TR_NTHETA_COLS) < TR_NPHI_TRAN) != ((i % TR_NTHETA_COLS) < 3)) {
+        if (p->theta_bar[i] != TR_C(0.0)) return TR_FIELD_theta_bar;
+        if (p->theta0[i] != TR_C(0.0)) return TR_FIELD_theta0;
       }
   }
   {
     /* (e0 = 0, Theta_hat(t0)) inside the constraint set (37) */
     casadi_real s = TR_C(0.0);
-    for (i = 0; i < TR_NTHETA_; ++i) {
+    for (i = 0; i < TR_NTHETA; ++i) {
       const casadi_real d = p->theta0[i] - p->theta_bar[i];
-      s += d * d / p->gamma[i / 6];
+      s += d * d / p->gamma[i / TR_NTHETA_COLS];
     }
-    if (!(p->h_max - s > 0)) return F_THETA0;
+    if (!(p->h_max - s > 0)) return TR_FIELD_theta0;
   }
   return 0;
 }
@@ -381,13 +264,13 @@ static void tr_hover_command(const tr_params* p, tr_cmd* cmd) {
 static int tr_allocation_setup(tr_controller* c, const tr_params* p) {
   const casadi_real* arg[4] = {&p->Lx, &p->Ly, &p->Lz, &p->kT};
   casadi_real* res[1] = {c->Q};
-  tr_run(c, tr_allocation_matrix, arg, res);
-  if (p->alloc == TR_ALLOC_LOCKED && tr_locked_factor(c->Q, c->locked_lu, c->locked_perm) != 0) return F_ALLOC;
+  TR_RUN(c, tr_allocation_matrix, arg, res);
+  if (p->alloc == TR_ALLOC_LOCKED && tr_locked_factor(c->Q, c->locked_lu, c->locked_perm) != 0) return TR_FIELD_alloc;
   return 0;
 }
 
 int tr_controller_init(tr_controller* c, const tr_params* par) {
-  casadi_real P[144];
+  casadi_real P[TR_NE * TR_NE];
   int bad, i;
   memset(c, 0, sizeof *c);
   bad = tr_validate(c, par, P);
@@ -395,14 +278,14 @@ int tr_controller_init(tr_controller* c, const tr_params* par) {
   if (bad) return bad;
   c->par = *par;
   memcpy(c->par.P, P, sizeof P);
-  tr_transpose(par->theta0, 39, 6, c->theta_hat);
-  tr_transpose(par->theta_bar, 39, 6, c->theta_bar);
+  tr_transpose(par->theta0, TR_NPHI, TR_NTHETA_COLS, c->theta_hat);
+  tr_transpose(par->theta_bar, TR_NPHI, TR_NTHETA_COLS, c->theta_bar);
   tr_transpose(P, 12, 12, c->P);
   tr_transpose(par->M, 12, 12, c->M);
   tr_transpose(par->KP, 6, 6, c->KP);
   tr_transpose(par->KD, 6, 6, c->KD);
   tr_transpose(par->I, 3, 3, c->I);
-  for (i = 0; i < 39; ++i) c->inv_gamma[i] = TR_C(1.0) / par->gamma[i];
+  for (i = 0; i < TR_NPHI; ++i) c->inv_gamma[i] = TR_C(1.0) / par->gamma[i];
   c->s_theta = tr_mrac_gain_weight(par->adapt == TR_ADAPT_BLOCKS, c->theta_hat, c->theta_bar, c->inv_gamma);
   c->v_tran_prev[2] = par->m * par->g;
   tr_hover_command(par, &c->last_good);
@@ -425,7 +308,7 @@ static void tr_reference_roll(tr_controller* c, const tr_ref* ref, casadi_real* 
   const casadi_real* arg[4] = {c->v_tran_prev, &ref->theta, &ref->psi, &p->kappa};
   casadi_real* res[1] = {phi};
   const casadi_real wn = TR_C(2.0) * TR_PI * p->phi_filter_hz;
-  tr_run(c, tr_phi_ref, arg, res);
+  TR_RUN(c, tr_phi_ref, arg, res);
   {
     /* critically damped second-order tracking filter, semi-implicit Euler over dt; the new
        filter state goes to phi_f_next and is kept only if the step ends without an error */
@@ -462,9 +345,9 @@ static int32_t tr_allocate(tr_controller* c, const casadi_real* u, casadi_real* 
   const casadi_real* arg[5] = {u, &p->Lx, &p->Ly, &p->Lz, &p->kT};
   casadi_real* res[2] = {T, alpha};
   if (p->alloc == TR_ALLOC_INDEPENDENT) {
-    tr_run(c, tr_allocate_independent, arg, res);
+    TR_RUN(c, tr_allocate_independent, arg, res);
   } else if (p->alloc == TR_ALLOC_EQUAL) {
-    tr_run(c, tr_allocate_equal, arg, res);
+    TR_RUN(c, tr_allocate_equal, arg, res);
   } else if (p->alloc == TR_ALLOC_LOCKED) {
     tr_allocate_locked(c->locked_lu, c->locked_perm, u, T, alpha);
   } else if (tr_allocate_bounded(c->Q, u, p->T_max, T, alpha) != 0) {
@@ -491,9 +374,9 @@ static int tr_unrealized(tr_controller* c, const casadi_real* u, const casadi_re
 static casadi_real tr_step_weight(const tr_controller* c, const casadi_real* next) {
   casadi_real s = TR_C(0.0);
   int i, j;
-  for (j = 0; j < 6; ++j)
-    for (i = 0; i < 39; ++i) {
-      const casadi_real d = next[i + 39 * j] - c->theta_hat[i + 39 * j];
+  for (j = 0; j < TR_NTHETA_COLS; ++j)
+    for (i = 0; i < TR_NPHI; ++i) {
+      const casadi_real d = next[i + TR_NPHI * j] - c->theta_hat[i + TR_NPHI * j];
       s += d * d * c->inv_gamma[i];
     }
   return s;
@@ -523,7 +406,7 @@ static int32_t tr_advance_mrac(tr_controller* c, const casadi_real* phi, const t
       casadi_real* to = (k % 2 == 0) ? c->theta_next : c->theta_cur;
       const casadi_real h_min = tr_mrac_rk4_46(block, from, s, phi, c->theta_bar, p->gamma, c->inv_gamma, p->h_max,
                                                iv, p->dt / (casadi_real)n, to, &s, &c->mrac_work);
-      ok = h_min > TR_C(0.0) && p->h_max - iv->eMe - s > TR_C(0.0) && tr_finite(to, TR_NTHETA_);
+      ok = h_min > TR_C(0.0) && p->h_max - iv->eMe - s > TR_C(0.0) && tr_finite(to, TR_NTHETA);
       from = to;
     }
     if (ok) {
@@ -558,7 +441,7 @@ static int32_t tr_hold(tr_controller* c, int32_t status, tr_cmd* cmd) {
 
 int32_t tr_controller_step(tr_controller* c, casadi_real t, const tr_meas* meas, const tr_ref* ref, tr_cmd* cmd) {
   const tr_params* p = &c->par;
-  casadi_real q_ref[6], qd_ref[6], qdd_ref[6], e[12], phi[39], w[6], v[6], u[5], prop[24], T[4], alpha[4];
+  casadi_real q_ref[6], qd_ref[6], qdd_ref[6], e[TR_NE], phi[TR_NPHI], w[6], v[6], u[5], prop[24], T[4], alpha[4];
   casadi_real phi_ref, phi_rate, phi_acc, s0, two_pi = TR_C(2.0) * TR_PI;
   tr_mrac_invariants iv;
   int32_t status = 0;
@@ -579,7 +462,7 @@ int32_t tr_controller_step(tr_controller* c, casadi_real t, const tr_meas* meas,
   {
     const casadi_real* arg[4] = {meas->q, meas->qdot, &p->m, &p->g};
     casadi_real* res[1] = {phi};
-    tr_run(c, tr_regressor, arg, res);
+    TR_RUN(c, tr_regressor, arg, res);
   }
   if (p->law == TR_LAW_NONE) {
     for (i = 0; i < 6; ++i) w[i] = TR_C(0.0);
@@ -591,12 +474,12 @@ int32_t tr_controller_step(tr_controller* c, casadi_real t, const tr_meas* meas,
     const casadi_real* arg[16] = {meas->q, meas->qdot, q_ref, qd_ref, qdd_ref, w, c->theta_bar, p->r_C,
                                   c->I, &p->m, &p->g, prop, p->J, c->KP, c->KD, &p->kappa};
     casadi_real* res[1] = {v};
-    tr_run(c, tr_beta, arg, res);
+    TR_RUN(c, tr_beta, arg, res);
   }
   {
     const casadi_real* arg[2] = {v, q_ref};
     casadi_real* res[1] = {u};
-    tr_run(c, tr_control_input, arg, res);
+    TR_RUN(c, tr_control_input, arg, res);
   }
   if (tr_allocate(c, u, T, alpha) != 0) return tr_hold(c, TR_ERR_NUMERIC, cmd);
   if (!(tr_finite(v, 6) && tr_finite(u, 5) && tr_finite(T, 4) && tr_finite(alpha, 4)))
@@ -628,7 +511,7 @@ int32_t tr_controller_step(tr_controller* c, casadi_real t, const tr_meas* meas,
   } else if (p->law == TR_LAW_EMOD) {
     casadi_real* next = c->theta_next;
     tr_mrac_rk4_47(p->adapt == TR_ADAPT_BLOCKS, c->theta_hat, phi, p->gamma, &iv, p->dt, next, &c->mrac_work);
-    if (!tr_finite(next, TR_NTHETA_)) return tr_hold(c, TR_ERR_NUMERIC, cmd);
+    if (!tr_finite(next, TR_NTHETA)) return tr_hold(c, TR_ERR_NUMERIC, cmd);
     if (!tr_step_admissible(c, next)) return tr_hold(c, TR_ERR_ADAPT_STEP, cmd);
     memcpy(c->theta_hat, next, sizeof c->theta_next);
     c->s_theta = tr_mrac_gain_weight(p->adapt == TR_ADAPT_BLOCKS, c->theta_hat, c->theta_bar, c->inv_gamma);

@@ -1,5 +1,11 @@
-{% include "_box.jinja" %}
-/* One RK4 step of (46) and of (47) that keeps the structure of the laws instead of
+/*
+ * tr_mrac_step.c - one RK4 step of (46) and of (47) as structured loops (the controller's).
+ *
+ * Written by hand from derive/mrac.py (step_invariants, constrained_rhs_structured, rk4_step,
+ * adaptive_w); tests/test_mrac_invariants.py and tests/test_mrac_structured.py check it against
+ * the derivation evaluated numerically and against the flat generated kernels.
+ *
+ * One RK4 step of (46) and of (47) that keeps the structure of the laws instead of
  * one flat expansion: e and Phi are fixed over the step, so only the scalar
  * s = tr(dTheta^T Gamma^-1 dTheta) changes between stages (derive.mrac.step_invariants);
  * every stage is one reduction and one pass of 39 x 6 element updates.
@@ -8,10 +14,11 @@
 
 #include <string.h>
 
-#define NR {{ n_phi }}
-#define NC {{ n_cols }}
-#define NT (NR * NC)
-#define NR_TRAN {{ n_phi_tran }}
+#define NR TR_NPHI
+#define NC TR_NTHETA_COLS
+#define NT TR_NTHETA
+#define NR_TRAN TR_NPHI_TRAN
+#define NE TR_NE
 
 /* Row range [lo, hi) of column j that may adapt: all rows, or with block = 1 only the
  * entries the structure of Theta in (18) admits (Theta^T = blockdiag(Theta_tran, Theta_rot)). */
@@ -22,13 +29,13 @@ static void tr_mrac_rows(int block, int j, int* lo, int* hi) {
 
 /* e^T X e and (X e)[6:12] for a 12 x 12 column-major X. */
 static casadi_real tr_mrac_quadratic(const casadi_real* X, const casadi_real* e, casadi_real* tail) {
-  casadi_real xe[12], q = TR_C(0.0);
+  casadi_real xe[NE], q = TR_C(0.0);
   int i, j;
-  for (i = 0; i < 12; ++i) xe[i] = TR_C(0.0);
-  for (j = 0; j < 12; ++j)
-    for (i = 0; i < 12; ++i) xe[i] += X[i + 12 * j] * e[j];
-  for (i = 0; i < 12; ++i) q += e[i] * xe[i];
-  for (i = 0; i < 6; ++i) tail[i] = xe[6 + i];
+  for (i = 0; i < NE; ++i) xe[i] = TR_C(0.0);
+  for (j = 0; j < NE; ++j)
+    for (i = 0; i < NE; ++i) xe[i] += X[i + NE * j] * e[j];
+  for (i = 0; i < NE; ++i) q += e[i] * xe[i];
+  for (i = 0; i < NC; ++i) tail[i] = xe[NE - NC + i];
   return q;
 }
 

@@ -67,6 +67,14 @@ def inertia_rate_torque(q, qdot, prop, J) -> sp.Matrix:
     return pr.inertia_rate(prop, J) * body_rates(q, qdot)
 
 
+def rotor_terms(q, qdot, prop, J) -> sp.Matrix:
+    """The propeller terms of (5), one per row (4, 3), N m: inertial counter-torque,
+    tilt-rotor gyroscopic, gyroscopic and I_dot omega (each as a row, body axes)."""
+    rows = [inertial_counter_torque(prop, J), tilt_rotor_gyroscopic(prop, J),
+            gyroscopic(q, qdot, prop, J), inertia_rate_torque(q, qdot, prop, J)]
+    return sp.Matrix.hstack(*rows).T
+
+
 def rotational_forcing(q, qdot, r_C, I, m, g, prop, J) -> sp.Matrix:
     """(5) f_dyn,rot (3,), N m about A, J axes."""
     w = body_rates(q, qdot)

@@ -4,7 +4,8 @@ Errata 4: Theta_hat is (39, 6) and (46) reads
 dTheta_hat/dt = Gamma [Phi eta - sigma |e^T P B|^p dTheta] / (1 + V);
 (47) reads dTheta_hat/dt = Gamma [Phi e^T P B - sigma |e^T P B| Theta_hat].
 The weight of dTheta in h is Gamma^-1, as in V, so that (46) cancels the cross
-term of dV/dt exactly; tests/test_lyapunov.py checks dV/dt along (25).
+term of dV/dt exactly; tests/test_adaptive_laws.py::test_lyapunov_derivative_has_no_cross_term
+checks dV/dt along (25).
 Gamma = diag(gamma).
 """
 from __future__ import annotations
@@ -113,7 +114,7 @@ def step_invariants(e, P, M, sigma, p):
     then eta = a + V b and (46) is, element by element,
     dTheta_ij = gamma_i (Phi_i eta_j - c dTheta_ij) / (1 + V),
     V = (ePe + s) / (h_max - eMe - s), s = sum_ij dTheta_ij² / gamma_i.
-    generated/tr_mrac_step.c writes these as loops (tr_mrac_step_invariants);
+    cpp/tr_mrac_step.c writes these as loops (tr_mrac_step_invariants);
     tests/test_mrac_invariants.py evaluates this function over RK4 steps and
     checks the C against it, so the two cannot drift apart unnoticed.
     """
@@ -124,7 +125,7 @@ def step_invariants(e, P, M, sigma, p):
 def constrained_rhs_structured(theta_hat, e, phi, theta_bar, P, M, gamma, h_max, sigma, p) -> sp.Matrix:
     """(46) rebuilt from step_invariants; equal to constrained_rhs (tests/test_mrac_structured.py).
 
-    This is the form generated/tr_mrac_step.c evaluates with loops: 39 x 6 element
+    This is the form cpp/tr_mrac_step.c evaluates with loops: 39 x 6 element
     updates around one scalar reduction s per RK4 stage.
     """
     ePe, eMe, a, b, c = step_invariants(e, P, M, sigma, p)

@@ -1,7 +1,12 @@
 /* ========================================================================
  * GENERATED FILE - DO NOT EDIT BY HAND.
- * Inputs:      derivation sha256 93f1720c6f34b9da (the .py and .jinja files of derive/;
- *              sympy 1.14.0, casadi 3.8.2)
+ * Template:    derive/codegen/templates/bind_kernels.cpp.jinja
+ * Inputs:      derivation sha256 12e1881735080034 over derive/codegen/templates/_box.jinja,
+ *              derive/codegen/generate.py; manifest entries rotation, euler_rates_matrix,
+ *              euler_rates_matrix_dot, body_rates, mass_matrix, vehicle_inertia, rotor_terms,
+ *              dynamics_forces, input_matrix, regressor, theta, phi_ref, beta, control_input,
+ *              allocation_matrix, lyapunov_p, constraint_h, barrier_v, eta, adaptive_w, mrac_rhs,
+ *              emod_rhs, mrac_rk4, emod_rk4, plant_dynamics; sympy 1.14.0, casadi 3.8.2, jinja2 3.1.6
  * Regenerate:  make derive
  * ======================================================================== */
 // pybind11 glue for the generated kernels: validate, copy to column-major,
@@ -200,7 +205,7 @@ void bind_generated(py::module_& m) {
   "propeller terms of (5): counter-torque, tilt-rotor gyroscopic, gyroscopic, I_dot omega, paper eq. (5), (7)-(11).\n\n"
   "Arguments: q (6,), qdot (6,), prop (6, 4), J (3,).\n"
   "Returns: terms (4, 3).\n"
-  "Generated from derive.dynamics.rotational_forcing; see docs/kernels.md.");
+  "Generated from derive.dynamics.rotor_terms; see docs/kernels.md.");
   m.def("dynamics_forces", [](py::handle q_, py::handle qdot_, py::handle r_C_, py::handle I_, py::handle m_, py::handle g_, py::handle prop_, py::handle J_) {
     casadi_real in_q[6];
     load(q_, "dynamics_forces", "q", {6}, in_q);

@@ -1,10 +1,19 @@
 # GENERATED FILE - DO NOT EDIT BY HAND. Regenerate: make derive
-# derivation sha256 93f1720c6f34b9da
+# Template: derive/codegen/templates/kernels.pyi.jinja
+# Inputs:   derivation sha256 dcf8d790397ae8f4 over derive/interface.py, derive/symbols.py,
+#           derive/codegen/render_interface.py, derive/codegen/generate.py, cpp/bind_allocation.pyi,
+#           cpp/bind_controller.pyi, cpp/sim/bind_sim.pyi; manifest entries rotation,
+#           euler_rates_matrix, euler_rates_matrix_dot, body_rates, mass_matrix, vehicle_inertia,
+#           rotor_terms, dynamics_forces, input_matrix, regressor, theta, phi_ref, beta,
+#           control_input, allocation_matrix, lyapunov_p, constraint_h, barrier_v, eta, adaptive_w,
+#           mrac_rhs, emod_rhs, mrac_rk4, emod_rk4, plant_dynamics; sympy 1.14.0, casadi 3.8.2,
+#           jinja2 3.1.6
 """Typing stub of tiltmrac.kernels (float64 arrays in and out; see docs/kernels.md)."""
 import numpy as np
 from numpy.typing import NDArray
 
 Array = NDArray[np.float64]
+Real = NDArray[np.float64]   # the structs' arrays: views of casadi_real (float64)
 
 def rotation(q: Array) -> Array:
     """R(q), body to inertial, eq. §III-A. Returns R (3, 3)."""
@@ -81,22 +90,6 @@ def emod_rk4(theta_hat: Array, e: Array, phi: Array, P: Array, gamma: Array, sig
 def plant_dynamics(q: Array, u: Array, m_f: float, r_f: Array, I_f: Array, m_p: float, J: Array, Lx: float, Ly: float, Lz: float, kT: float, g: float, prop: Array, T: Array, F_ext: Array, r_ext: Array) -> tuple[Array, Array]:
     """plant: M_k u' = F_k of frame + 4 propellers + an external force (the rope), eq. (2)-(11) by Kane's method. Returns M_k (6, 6), F_k (6,)."""
 
-def allocate(u: Array, Lx: float, Ly: float, Lz: float, kT: float, equal_tilt: bool) -> tuple[Array, Array]:
-    """Theorem 4.3 if equal_tilt else Theorem 4.2. Returns T (4,) N and alpha (4,) rad."""
-
-def allocate_bounded(u: Array, Lx: float, Ly: float, Lz: float, kT: float, T_max: float) -> tuple[Array, Array]:
-    """Equal tilts alpha = atan2(u5, u1); T = argmin |Q A(alpha) T - u| with 0 <= T <= T_max."""
-
-def allocate_locked(u: Array, Lx: float, Ly: float, Lz: float, kT: float) -> tuple[Array, Array]:
-    """alpha = 0; T solves the rows [F_z, M_x, M_y, M_z] of Q A(0) T = u (u5 ignored, T not saturated)."""
-
-def mrac_rk4_structured(theta_hat: Array, e: Array, phi: Array, theta_bar: Array, P: Array, M: Array, gamma: Array, h_max: float, sigma: float, p: float, dt: float) -> tuple[Array, float]:
-    """mrac_rk4 through the structured loops of generated/tr_mrac_step.c (what the controller runs)."""
-
-def emod_rk4_structured(theta_hat: Array, e: Array, phi: Array, P: Array, gamma: Array, sigma: float, dt: float) -> Array:
-    """emod_rk4 through the structured loops of generated/tr_mrac_step.c."""
-
-STATUS_ERROR_MASK: int
 STATUS_THRUST_SATURATED: int
 STATUS_TILT_SATURATED: int
 STATUS_UNREALIZED: int
@@ -108,50 +101,68 @@ STATUS_ERR_INPUT: int
 STATUS_ERR_ATTITUDE: int
 STATUS_ERR_ADAPT_STEP: int
 STATUS_ERR_NUMERIC: int
+STATUS_ERROR_MASK: int
 
+class Measurement:
+    """Measurements at one sample (tr_meas); arrays are writable views of the C struct."""
+    q: Real         # (6,) m, rad: position of A (m, inertial), roll, pitch, yaw (rad)
+    qdot: Real      # (6,) m/s, rad/s: inertial velocity, Euler angle rates
+    alpha: Real     # (4,) rad: tilt angles
+    alpha_dot: Real  # (4,) rad/s: tilt rates
+    Omega: Real     # (4,) rad: blade angles
+    Omega_dot: Real  # (4,) rad/s: signed spin rates
+    def __init__(self, **fields: object) -> None: ...
+
+class Reference:
+    """Reference at one sample: r_ref, theta_ref, psi_ref and their derivatives (tr_ref); arrays are writable views of the C struct."""
+    r: Real         # (3,) m: position, inertial
+    r_dot: Real     # (3,) m/s: velocity, inertial
+    r_ddot: Real    # (3,) m/s^2: acceleration, inertial
+    theta: float    # rad: pitch
+    theta_dot: float  # rad/s: pitch rate
+    theta_ddot: float  # rad/s^2: pitch acceleration
+    psi: float      # rad: yaw
+    psi_dot: float  # rad/s: yaw rate
+    psi_ddot: float  # rad/s^2: yaw acceleration
+    def __init__(self, **fields: object) -> None: ...
+
+class Command:
+    """The command of one step (tr_cmd); owned by the controller and overwritten by the next step."""
+    T: Real         # (4,) N: thrusts, 0 <= T_i <= T_max
+    alpha: Real     # (4,) rad: tilts, |alpha_i| <= alpha_max
+    u: Real         # (5,) [u5, u1, u2, u3, u4] demanded by beta (before saturation)
+    v: Real         # (6,) beta (18)
+    e: Real         # (12,) tracking error [q - q_ref; qdot - qdot_ref] of the step (q_ref with phi_ref)
+    phi_ref: float  # rad: reference roll used in this step
+    h: float        # constraint function (38) at the sample
+    V: float        # barrier Lyapunov function (39) at the sample (0 if h <= 0)
+    dtheta_norm: float  # |Theta_hat - Theta_bar|_{F, Gamma^-1}
+    status: int     # TR_* bits
+    ok: bool
+    def flags(self) -> list[str]: ...
+    def copy(self) -> "Command": ...
+
+# cpp/bind_allocation.pyi
+def allocate(u: Array, Lx: float, Ly: float, Lz: float, kT: float, equal_tilt: bool) -> tuple[Array, Array]:
+    """Theorem 4.3 if equal_tilt else Theorem 4.2. Returns T (4,) N and alpha (4,) rad."""
+
+def allocate_bounded(u: Array, Lx: float, Ly: float, Lz: float, kT: float, T_max: float) -> tuple[Array, Array]:
+    """Equal tilts alpha = atan2(u5, u1); T = argmin |Q A(alpha) T - u| with 0 <= T <= T_max."""
+
+def allocate_locked(u: Array, Lx: float, Ly: float, Lz: float, kT: float) -> tuple[Array, Array]:
+    """alpha = 0; T solves the rows [F_z, M_x, M_y, M_z] of Q A(0) T = u (u5 ignored, T not saturated)."""
+
+def mrac_rk4_structured(theta_hat: Array, e: Array, phi: Array, theta_bar: Array, P: Array, M: Array, gamma: Array, h_max: float, sigma: float, p: float, dt: float) -> tuple[Array, float]:
+    """mrac_rk4 through the structured loops of cpp/tr_mrac_step.c (what the controller runs)."""
+
+def emod_rk4_structured(theta_hat: Array, e: Array, phi: Array, P: Array, gamma: Array, sigma: float, dt: float) -> Array:
+    """emod_rk4 through the structured loops of cpp/tr_mrac_step.c."""
+
+# cpp/bind_controller.pyi
 PARAM_RANGES: dict[str, dict]  # field -> lo, hi, lo_open, hi_open, scope ("entries" | "diagonal"), unit, why
 
 def check_params(params: dict) -> tuple[str, str] | None:
     """None if Controller(params) accepts params, else (field, reason) from tr_controller_init's rules."""
-
-class Measurement:
-    """One sample's measurements (tr_meas); arrays are writable views of the C struct."""
-    q: Array          # (6,) m, rad
-    qdot: Array       # (6,) m/s, rad/s
-    alpha: Array      # (4,) rad, tilts
-    alpha_dot: Array  # (4,) rad/s
-    Omega: Array      # (4,) rad, blade angles
-    Omega_dot: Array  # (4,) rad/s, signed spin rates
-    def __init__(self, **fields: object) -> None: ...
-
-class Reference:
-    """One sample's reference (tr_ref)."""
-    r: Array          # (3,) m, inertial
-    r_dot: Array
-    r_ddot: Array
-    theta: float
-    theta_dot: float
-    theta_ddot: float
-    psi: float
-    psi_dot: float
-    psi_ddot: float
-    def __init__(self, **fields: object) -> None: ...
-
-class Command:
-    """One step's command (tr_cmd); owned by the controller and overwritten by the next step."""
-    T: Array          # (4,) N, 0 <= T <= T_max
-    alpha: Array      # (4,) rad, |alpha| <= alpha_max
-    u: Array          # (5,) [u5, u1, u2, u3, u4]
-    v: Array          # (6,) beta (18)
-    e: Array          # (12,) [q - q_ref; qdot - qdot_ref] of the step (q_ref with phi_ref)
-    phi_ref: float
-    h: float
-    V: float
-    dtheta_norm: float
-    status: int
-    ok: bool
-    def flags(self) -> list[str]: ...
-    def copy(self) -> "Command": ...
 
 class Controller:
     """The control step of the paper's Fig. 2 (cpp/tr_controller.c); params from tiltmrac.runtime.params.load."""
@@ -161,6 +172,7 @@ class Controller:
     P: Array          # (12, 12)
     steps: int
 
+# cpp/sim/bind_sim.pyi
 class Flight:
     """The flight simulation (cpp/sim/tr_sim.c, double build only); see docs/simulation.md.
 

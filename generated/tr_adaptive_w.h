@@ -6,8 +6,11 @@
  *              -> (w[6])
  *              matrices column-major, as CasADi stores them
  * Total ops:   1209
- * Inputs:      derivation sha256 93f1720c6f34b9da (the .py and .jinja files of derive/;
- *              sympy 1.14.0, casadi 3.8.2)
+ * Template:    derive/codegen/templates/kernel.h.jinja
+ * Inputs:      derivation sha256 48c708024ea58948 over derive/codegen/casadi_c.py,
+ *              derive/codegen/generate.py, derive/codegen/sympy_to_casadi.py,
+ *              derive/codegen/templates/_box.jinja, derive/mrac.py; manifest entry adaptive_w; sympy
+ *              1.14.0, casadi 3.8.2, jinja2 3.1.6
  * Regenerate:  make derive
  * ======================================================================== */
 #ifndef TR_ADAPTIVE_W_H
@@ -24,6 +27,7 @@ extern "C" {
 #endif
 
 #include "tr_real.h"
+#include "tr_dims.h"
 
 #ifndef casadi_int
 #define casadi_int int
@@ -43,10 +47,10 @@ const casadi_int* tr_adaptive_w_sparsity_in(casadi_int i);
 const casadi_int* tr_adaptive_w_sparsity_out(casadi_int i);
 int tr_adaptive_w_work(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w);
 int tr_adaptive_w_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w);
-#define tr_adaptive_w_SZ_ARG 3
-#define tr_adaptive_w_SZ_RES 1
-#define tr_adaptive_w_SZ_IW 0
-#define tr_adaptive_w_SZ_W 0
+#define tr_adaptive_w_SZ_ARG TR_ADAPTIVE_W_SZ_ARG
+#define tr_adaptive_w_SZ_RES TR_ADAPTIVE_W_SZ_RES
+#define tr_adaptive_w_SZ_IW TR_ADAPTIVE_W_SZ_IW
+#define tr_adaptive_w_SZ_W TR_ADAPTIVE_W_SZ_W
 void tr_adaptive_w_casadi_version(int* major, int* minor, int* patch);
 int tr_adaptive_w_casadi_int_size(void);
 int tr_adaptive_w_casadi_real_size(void);

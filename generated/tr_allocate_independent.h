@@ -6,8 +6,12 @@
  *              -> (T[4], alpha[4])
  *              matrices column-major, as CasADi stores them
  * Total ops:   113
- * Inputs:      derivation sha256 93f1720c6f34b9da (the .py and .jinja files of derive/;
- *              sympy 1.14.0, casadi 3.8.2)
+ * Template:    derive/codegen/templates/kernel.h.jinja
+ * Inputs:      derivation sha256 f7efd81472000568 over derive/allocation.py,
+ *              derive/codegen/casadi_c.py, derive/codegen/generate.py,
+ *              derive/codegen/sympy_to_casadi.py, derive/codegen/templates/_box.jinja,
+ *              derive/kinematics.py, derive/operators.py, derive/propellers.py; manifest entry
+ *              allocate_independent; sympy 1.14.0, casadi 3.8.2, jinja2 3.1.6
  * Regenerate:  make derive
  * ======================================================================== */
 #ifndef TR_ALLOCATE_INDEPENDENT_H
@@ -24,6 +28,7 @@ extern "C" {
 #endif
 
 #include "tr_real.h"
+#include "tr_dims.h"
 
 #ifndef casadi_int
 #define casadi_int int
@@ -43,10 +48,10 @@ const casadi_int* tr_allocate_independent_sparsity_in(casadi_int i);
 const casadi_int* tr_allocate_independent_sparsity_out(casadi_int i);
 int tr_allocate_independent_work(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w);
 int tr_allocate_independent_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w);
-#define tr_allocate_independent_SZ_ARG 5
-#define tr_allocate_independent_SZ_RES 2
-#define tr_allocate_independent_SZ_IW 0
-#define tr_allocate_independent_SZ_W 0
+#define tr_allocate_independent_SZ_ARG TR_ALLOCATE_INDEPENDENT_SZ_ARG
+#define tr_allocate_independent_SZ_RES TR_ALLOCATE_INDEPENDENT_SZ_RES
+#define tr_allocate_independent_SZ_IW TR_ALLOCATE_INDEPENDENT_SZ_IW
+#define tr_allocate_independent_SZ_W TR_ALLOCATE_INDEPENDENT_SZ_W
 void tr_allocate_independent_casadi_version(int* major, int* minor, int* patch);
 int tr_allocate_independent_casadi_int_size(void);
 int tr_allocate_independent_casadi_real_size(void);

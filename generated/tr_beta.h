@@ -6,8 +6,12 @@
  *              -> (v[6])
  *              matrices column-major, as CasADi stores them
  * Total ops:   2128
- * Inputs:      derivation sha256 93f1720c6f34b9da (the .py and .jinja files of derive/;
- *              sympy 1.14.0, casadi 3.8.2)
+ * Template:    derive/codegen/templates/kernel.h.jinja
+ * Inputs:      derivation sha256 2fdac7925a15d5e0 over derive/codegen/casadi_c.py,
+ *              derive/codegen/generate.py, derive/codegen/sympy_to_casadi.py,
+ *              derive/codegen/templates/_box.jinja, derive/control.py, derive/dynamics.py,
+ *              derive/kinematics.py, derive/operators.py, derive/propellers.py, derive/regressor.py;
+ *              manifest entry beta; sympy 1.14.0, casadi 3.8.2, jinja2 3.1.6
  * Regenerate:  make derive
  * ======================================================================== */
 #ifndef TR_BETA_H
@@ -24,6 +28,7 @@ extern "C" {
 #endif
 
 #include "tr_real.h"
+#include "tr_dims.h"
 
 #ifndef casadi_int
 #define casadi_int int
@@ -43,10 +48,10 @@ const casadi_int* tr_beta_sparsity_in(casadi_int i);
 const casadi_int* tr_beta_sparsity_out(casadi_int i);
 int tr_beta_work(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w);
 int tr_beta_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w);
-#define tr_beta_SZ_ARG 16
-#define tr_beta_SZ_RES 1
-#define tr_beta_SZ_IW 0
-#define tr_beta_SZ_W 0
+#define tr_beta_SZ_ARG TR_BETA_SZ_ARG
+#define tr_beta_SZ_RES TR_BETA_SZ_RES
+#define tr_beta_SZ_IW TR_BETA_SZ_IW
+#define tr_beta_SZ_W TR_BETA_SZ_W
 void tr_beta_casadi_version(int* major, int* minor, int* patch);
 int tr_beta_casadi_int_size(void);
 int tr_beta_casadi_real_size(void);

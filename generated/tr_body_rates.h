@@ -6,8 +6,11 @@
  *              -> (omega[3])
  *              matrices column-major, as CasADi stores them
  * Total ops:   22
- * Inputs:      derivation sha256 93f1720c6f34b9da (the .py and .jinja files of derive/;
- *              sympy 1.14.0, casadi 3.8.2)
+ * Template:    derive/codegen/templates/kernel.h.jinja
+ * Inputs:      derivation sha256 df1e956d75d3159d over derive/codegen/casadi_c.py,
+ *              derive/codegen/generate.py, derive/codegen/sympy_to_casadi.py,
+ *              derive/codegen/templates/_box.jinja, derive/kinematics.py; manifest entry body_rates;
+ *              sympy 1.14.0, casadi 3.8.2, jinja2 3.1.6
  * Regenerate:  make derive
  * ======================================================================== */
 #ifndef TR_BODY_RATES_H
@@ -24,6 +27,7 @@ extern "C" {
 #endif
 
 #include "tr_real.h"
+#include "tr_dims.h"
 
 #ifndef casadi_int
 #define casadi_int int
@@ -43,10 +47,10 @@ const casadi_int* tr_body_rates_sparsity_in(casadi_int i);
 const casadi_int* tr_body_rates_sparsity_out(casadi_int i);
 int tr_body_rates_work(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w);
 int tr_body_rates_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w);
-#define tr_body_rates_SZ_ARG 2
-#define tr_body_rates_SZ_RES 1
-#define tr_body_rates_SZ_IW 0
-#define tr_body_rates_SZ_W 0
+#define tr_body_rates_SZ_ARG TR_BODY_RATES_SZ_ARG
+#define tr_body_rates_SZ_RES TR_BODY_RATES_SZ_RES
+#define tr_body_rates_SZ_IW TR_BODY_RATES_SZ_IW
+#define tr_body_rates_SZ_W TR_BODY_RATES_SZ_W
 void tr_body_rates_casadi_version(int* major, int* minor, int* patch);
 int tr_body_rates_casadi_int_size(void);
 int tr_body_rates_casadi_real_size(void);

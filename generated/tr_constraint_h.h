@@ -6,8 +6,11 @@
  *              -> (h)
  *              matrices column-major, as CasADi stores them
  * Total ops:   1433
- * Inputs:      derivation sha256 93f1720c6f34b9da (the .py and .jinja files of derive/;
- *              sympy 1.14.0, casadi 3.8.2)
+ * Template:    derive/codegen/templates/kernel.h.jinja
+ * Inputs:      derivation sha256 6cc7d09606576d9e over derive/codegen/casadi_c.py,
+ *              derive/codegen/generate.py, derive/codegen/sympy_to_casadi.py,
+ *              derive/codegen/templates/_box.jinja, derive/mrac.py; manifest entry constraint_h; sympy
+ *              1.14.0, casadi 3.8.2, jinja2 3.1.6
  * Regenerate:  make derive
  * ======================================================================== */
 #ifndef TR_CONSTRAINT_H_H
@@ -24,6 +27,7 @@ extern "C" {
 #endif
 
 #include "tr_real.h"
+#include "tr_dims.h"
 
 #ifndef casadi_int
 #define casadi_int int
@@ -43,10 +47,10 @@ const casadi_int* tr_constraint_h_sparsity_in(casadi_int i);
 const casadi_int* tr_constraint_h_sparsity_out(casadi_int i);
 int tr_constraint_h_work(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w);
 int tr_constraint_h_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w);
-#define tr_constraint_h_SZ_ARG 5
-#define tr_constraint_h_SZ_RES 1
-#define tr_constraint_h_SZ_IW 0
-#define tr_constraint_h_SZ_W 0
+#define tr_constraint_h_SZ_ARG TR_CONSTRAINT_H_SZ_ARG
+#define tr_constraint_h_SZ_RES TR_CONSTRAINT_H_SZ_RES
+#define tr_constraint_h_SZ_IW TR_CONSTRAINT_H_SZ_IW
+#define tr_constraint_h_SZ_W TR_CONSTRAINT_H_SZ_W
 void tr_constraint_h_casadi_version(int* major, int* minor, int* patch);
 int tr_constraint_h_casadi_int_size(void);
 int tr_constraint_h_casadi_real_size(void);

@@ -6,8 +6,12 @@
  *              -> (u[5])
  *              matrices column-major, as CasADi stores them
  * Total ops:   41
- * Inputs:      derivation sha256 93f1720c6f34b9da (the .py and .jinja files of derive/;
- *              sympy 1.14.0, casadi 3.8.2)
+ * Template:    derive/codegen/templates/kernel.h.jinja
+ * Inputs:      derivation sha256 f26988b6255d9b55 over derive/codegen/casadi_c.py,
+ *              derive/codegen/generate.py, derive/codegen/sympy_to_casadi.py,
+ *              derive/codegen/templates/_box.jinja, derive/control.py, derive/dynamics.py,
+ *              derive/kinematics.py, derive/operators.py, derive/propellers.py, derive/regressor.py;
+ *              manifest entry control_input; sympy 1.14.0, casadi 3.8.2, jinja2 3.1.6
  * Regenerate:  make derive
  * ======================================================================== */
 #ifndef TR_CONTROL_INPUT_H
@@ -24,6 +28,7 @@ extern "C" {
 #endif
 
 #include "tr_real.h"
+#include "tr_dims.h"
 
 #ifndef casadi_int
 #define casadi_int int
@@ -43,10 +48,10 @@ const casadi_int* tr_control_input_sparsity_in(casadi_int i);
 const casadi_int* tr_control_input_sparsity_out(casadi_int i);
 int tr_control_input_work(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w);
 int tr_control_input_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w);
-#define tr_control_input_SZ_ARG 2
-#define tr_control_input_SZ_RES 1
-#define tr_control_input_SZ_IW 0
-#define tr_control_input_SZ_W 0
+#define tr_control_input_SZ_ARG TR_CONTROL_INPUT_SZ_ARG
+#define tr_control_input_SZ_RES TR_CONTROL_INPUT_SZ_RES
+#define tr_control_input_SZ_IW TR_CONTROL_INPUT_SZ_IW
+#define tr_control_input_SZ_W TR_CONTROL_INPUT_SZ_W
 void tr_control_input_casadi_version(int* major, int* minor, int* patch);
 int tr_control_input_casadi_int_size(void);
 int tr_control_input_casadi_real_size(void);

@@ -1,12 +1,19 @@
 /* ========================================================================
  * GENERATED FILE - DO NOT EDIT BY HAND.
- * Inputs:      derivation sha256 93f1720c6f34b9da (the .py and .jinja files of derive/;
- *              sympy 1.14.0, casadi 3.8.2)
+ * Template:    derive/codegen/templates/tr_dims.h.jinja
+ * Inputs:      derivation sha256 49e83fc7c5630c40 over derive/allocation.py,
+ *              derive/codegen/casadi_c.py, derive/codegen/generate.py,
+ *              derive/codegen/render_interface.py, derive/codegen/sympy_to_casadi.py,
+ *              derive/codegen/templates/_box.jinja, derive/control.py, derive/dynamics.py,
+ *              derive/kinematics.py, derive/mrac.py, derive/operators.py, derive/plant.py,
+ *              derive/propellers.py, derive/regressor.py, derive/symbols.py; every manifest entry;
+ *              sympy 1.14.0, casadi 3.8.2, jinja2 3.1.6
  * Regenerate:  make derive
  * ======================================================================== */
-/* Sizes and argument slots of every generated kernel (TR_<KERNEL>_IN_<arg>, with the
- * argument names of docs/kernels.md, case kept). A caller owns all memory:
- * arg[TR_<K>_SZ_ARG], res[TR_<K>_SZ_RES], iw[TR_<K>_SZ_IW], w[TR_<K>_SZ_W]. */
+/* The dimensions of derive/symbols.py, and the sizes and argument slots of every generated
+ * kernel (TR_<KERNEL>_IN_<arg>, with the argument names of docs/kernels.md, case kept). A caller
+ * owns all memory: arg[TR_<K>_SZ_ARG], res[TR_<K>_SZ_RES], iw[TR_<K>_SZ_IW], w[TR_<K>_SZ_W]
+ * (CasADi's sz_* of the function; each kernel's header spells them tr_<k>_SZ_* too, as aliases). */
 #ifndef TR_DIMS_H
 #define TR_DIMS_H
 
@@ -16,7 +23,9 @@
 #define TR_NPROP 4
 #define TR_NPROP_STATE 6
 #define TR_NPHI 39
+#define TR_NPHI_TRAN 9
 #define TR_NTHETA_COLS 6
+#define TR_NTHETA 234
 
 /* tr_rotation: R(q), body to inertial */
 #define TR_ROTATION_SZ_ARG 1

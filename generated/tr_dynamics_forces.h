@@ -6,8 +6,12 @@
  *              -> (f[6])
  *              matrices column-major, as CasADi stores them
  * Total ops:   930
- * Inputs:      derivation sha256 93f1720c6f34b9da (the .py and .jinja files of derive/;
- *              sympy 1.14.0, casadi 3.8.2)
+ * Template:    derive/codegen/templates/kernel.h.jinja
+ * Inputs:      derivation sha256 e6d9261299e817b4 over derive/codegen/casadi_c.py,
+ *              derive/codegen/generate.py, derive/codegen/sympy_to_casadi.py,
+ *              derive/codegen/templates/_box.jinja, derive/dynamics.py, derive/kinematics.py,
+ *              derive/operators.py, derive/propellers.py; manifest entry dynamics_forces; sympy 1.14.0,
+ *              casadi 3.8.2, jinja2 3.1.6
  * Regenerate:  make derive
  * ======================================================================== */
 #ifndef TR_DYNAMICS_FORCES_H
@@ -24,6 +28,7 @@ extern "C" {
 #endif
 
 #include "tr_real.h"
+#include "tr_dims.h"
 
 #ifndef casadi_int
 #define casadi_int int
@@ -43,10 +48,10 @@ const casadi_int* tr_dynamics_forces_sparsity_in(casadi_int i);
 const casadi_int* tr_dynamics_forces_sparsity_out(casadi_int i);
 int tr_dynamics_forces_work(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w);
 int tr_dynamics_forces_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w);
-#define tr_dynamics_forces_SZ_ARG 8
-#define tr_dynamics_forces_SZ_RES 1
-#define tr_dynamics_forces_SZ_IW 0
-#define tr_dynamics_forces_SZ_W 0
+#define tr_dynamics_forces_SZ_ARG TR_DYNAMICS_FORCES_SZ_ARG
+#define tr_dynamics_forces_SZ_RES TR_DYNAMICS_FORCES_SZ_RES
+#define tr_dynamics_forces_SZ_IW TR_DYNAMICS_FORCES_SZ_IW
+#define tr_dynamics_forces_SZ_W TR_DYNAMICS_FORCES_SZ_W
 void tr_dynamics_forces_casadi_version(int* major, int* minor, int* patch);
 int tr_dynamics_forces_casadi_int_size(void);
 int tr_dynamics_forces_casadi_real_size(void);

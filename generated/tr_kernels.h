@@ -1,7 +1,9 @@
 /* ========================================================================
  * GENERATED FILE - DO NOT EDIT BY HAND.
- * Inputs:      derivation sha256 93f1720c6f34b9da (the .py and .jinja files of derive/;
- *              sympy 1.14.0, casadi 3.8.2)
+ * Template:    derive/codegen/templates/tr_kernels.h.jinja
+ * Inputs:      derivation sha256 e7a2ad5a3790bd14 over derive/codegen/templates/_box.jinja,
+ *              derive/codegen/generate.py; every manifest entry; sympy 1.14.0, casadi 3.8.2, jinja2
+ *              3.1.6
  * Regenerate:  make derive
  * ======================================================================== */
 /* Umbrella header: every generated kernel and its sizes. */

@@ -6,8 +6,12 @@
  *              -> (M[6, 6])
  *              matrices column-major, as CasADi stores them
  * Total ops:   109
- * Inputs:      derivation sha256 93f1720c6f34b9da (the .py and .jinja files of derive/;
- *              sympy 1.14.0, casadi 3.8.2)
+ * Template:    derive/codegen/templates/kernel.h.jinja
+ * Inputs:      derivation sha256 9e2b9585de9c7c2b over derive/codegen/casadi_c.py,
+ *              derive/codegen/generate.py, derive/codegen/sympy_to_casadi.py,
+ *              derive/codegen/templates/_box.jinja, derive/dynamics.py, derive/kinematics.py,
+ *              derive/operators.py, derive/propellers.py; manifest entry mass_matrix; sympy 1.14.0,
+ *              casadi 3.8.2, jinja2 3.1.6
  * Regenerate:  make derive
  * ======================================================================== */
 #ifndef TR_MASS_MATRIX_H
@@ -24,6 +28,7 @@ extern "C" {
 #endif
 
 #include "tr_real.h"
+#include "tr_dims.h"
 
 #ifndef casadi_int
 #define casadi_int int
@@ -43,10 +48,10 @@ const casadi_int* tr_mass_matrix_sparsity_in(casadi_int i);
 const casadi_int* tr_mass_matrix_sparsity_out(casadi_int i);
 int tr_mass_matrix_work(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w);
 int tr_mass_matrix_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w);
-#define tr_mass_matrix_SZ_ARG 4
-#define tr_mass_matrix_SZ_RES 1
-#define tr_mass_matrix_SZ_IW 0
-#define tr_mass_matrix_SZ_W 0
+#define tr_mass_matrix_SZ_ARG TR_MASS_MATRIX_SZ_ARG
+#define tr_mass_matrix_SZ_RES TR_MASS_MATRIX_SZ_RES
+#define tr_mass_matrix_SZ_IW TR_MASS_MATRIX_SZ_IW
+#define tr_mass_matrix_SZ_W TR_MASS_MATRIX_SZ_W
 void tr_mass_matrix_casadi_version(int* major, int* minor, int* patch);
 int tr_mass_matrix_casadi_int_size(void);
 int tr_mass_matrix_casadi_real_size(void);

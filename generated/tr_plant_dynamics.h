@@ -6,8 +6,11 @@
  *              -> (M_k[6, 6], F_k[6])
  *              matrices column-major, as CasADi stores them
  * Total ops:   1332
- * Inputs:      derivation sha256 93f1720c6f34b9da (the .py and .jinja files of derive/;
- *              sympy 1.14.0, casadi 3.8.2)
+ * Template:    derive/codegen/templates/kernel.h.jinja
+ * Inputs:      derivation sha256 9ec2bbdfbeef9cad over derive/codegen/casadi_c.py,
+ *              derive/codegen/generate.py, derive/codegen/sympy_to_casadi.py,
+ *              derive/codegen/templates/_box.jinja, derive/plant.py; manifest entry plant_dynamics;
+ *              sympy 1.14.0, casadi 3.8.2, jinja2 3.1.6
  * Regenerate:  make derive
  * ======================================================================== */
 #ifndef TR_PLANT_DYNAMICS_H
@@ -24,6 +27,7 @@ extern "C" {
 #endif
 
 #include "tr_real.h"
+#include "tr_dims.h"
 
 #ifndef casadi_int
 #define casadi_int int
@@ -43,10 +47,10 @@ const casadi_int* tr_plant_dynamics_sparsity_in(casadi_int i);
 const casadi_int* tr_plant_dynamics_sparsity_out(casadi_int i);
 int tr_plant_dynamics_work(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w);
 int tr_plant_dynamics_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w);
-#define tr_plant_dynamics_SZ_ARG 16
-#define tr_plant_dynamics_SZ_RES 2
-#define tr_plant_dynamics_SZ_IW 0
-#define tr_plant_dynamics_SZ_W 0
+#define tr_plant_dynamics_SZ_ARG TR_PLANT_DYNAMICS_SZ_ARG
+#define tr_plant_dynamics_SZ_RES TR_PLANT_DYNAMICS_SZ_RES
+#define tr_plant_dynamics_SZ_IW TR_PLANT_DYNAMICS_SZ_IW
+#define tr_plant_dynamics_SZ_W TR_PLANT_DYNAMICS_SZ_W
 void tr_plant_dynamics_casadi_version(int* major, int* minor, int* patch);
 int tr_plant_dynamics_casadi_int_size(void);
 int tr_plant_dynamics_casadi_real_size(void);

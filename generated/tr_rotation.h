@@ -6,8 +6,11 @@
  *              -> (R[3, 3])
  *              matrices column-major, as CasADi stores them
  * Total ops:   37
- * Inputs:      derivation sha256 93f1720c6f34b9da (the .py and .jinja files of derive/;
- *              sympy 1.14.0, casadi 3.8.2)
+ * Template:    derive/codegen/templates/kernel.h.jinja
+ * Inputs:      derivation sha256 a8c00f11f004feba over derive/codegen/casadi_c.py,
+ *              derive/codegen/generate.py, derive/codegen/sympy_to_casadi.py,
+ *              derive/codegen/templates/_box.jinja, derive/kinematics.py; manifest entry rotation;
+ *              sympy 1.14.0, casadi 3.8.2, jinja2 3.1.6
  * Regenerate:  make derive
  * ======================================================================== */
 #ifndef TR_ROTATION_H
@@ -24,6 +27,7 @@ extern "C" {
 #endif
 
 #include "tr_real.h"
+#include "tr_dims.h"
 
 #ifndef casadi_int
 #define casadi_int int
@@ -43,10 +47,10 @@ const casadi_int* tr_rotation_sparsity_in(casadi_int i);
 const casadi_int* tr_rotation_sparsity_out(casadi_int i);
 int tr_rotation_work(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w);
 int tr_rotation_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w);
-#define tr_rotation_SZ_ARG 1
-#define tr_rotation_SZ_RES 1
-#define tr_rotation_SZ_IW 0
-#define tr_rotation_SZ_W 0
+#define tr_rotation_SZ_ARG TR_ROTATION_SZ_ARG
+#define tr_rotation_SZ_RES TR_ROTATION_SZ_RES
+#define tr_rotation_SZ_IW TR_ROTATION_SZ_IW
+#define tr_rotation_SZ_W TR_ROTATION_SZ_W
 void tr_rotation_casadi_version(int* major, int* minor, int* patch);
 int tr_rotation_casadi_int_size(void);
 int tr_rotation_casadi_real_size(void);

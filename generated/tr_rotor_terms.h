@@ -1,13 +1,17 @@
 /* ========================================================================
  * GENERATED FILE - DO NOT EDIT BY HAND.
  * Kernel:      tr_rotor_terms: propeller terms of (5): counter-torque, tilt-rotor gyroscopic, gyroscopic, I_dot omega, paper eq. (5), (7)-(11)
- * Derived by:  derive.dynamics.rotational_forcing
+ * Derived by:  derive.dynamics.rotor_terms
  * Signature:   tr_rotor_terms(q[6], qdot[6], prop[6, 4], J[3])
  *              -> (terms[4, 3])
  *              matrices column-major, as CasADi stores them
  * Total ops:   748
- * Inputs:      derivation sha256 93f1720c6f34b9da (the .py and .jinja files of derive/;
- *              sympy 1.14.0, casadi 3.8.2)
+ * Template:    derive/codegen/templates/kernel.h.jinja
+ * Inputs:      derivation sha256 d10c92c5984c3be3 over derive/codegen/casadi_c.py,
+ *              derive/codegen/generate.py, derive/codegen/sympy_to_casadi.py,
+ *              derive/codegen/templates/_box.jinja, derive/dynamics.py, derive/kinematics.py,
+ *              derive/operators.py, derive/propellers.py; manifest entry rotor_terms; sympy 1.14.0,
+ *              casadi 3.8.2, jinja2 3.1.6
  * Regenerate:  make derive
  * ======================================================================== */
 #ifndef TR_ROTOR_TERMS_H
@@ -24,6 +28,7 @@ extern "C" {
 #endif
 
 #include "tr_real.h"
+#include "tr_dims.h"
 
 #ifndef casadi_int
 #define casadi_int int
@@ -43,10 +48,10 @@ const casadi_int* tr_rotor_terms_sparsity_in(casadi_int i);
 const casadi_int* tr_rotor_terms_sparsity_out(casadi_int i);
 int tr_rotor_terms_work(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w);
 int tr_rotor_terms_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w);
-#define tr_rotor_terms_SZ_ARG 4
-#define tr_rotor_terms_SZ_RES 1
-#define tr_rotor_terms_SZ_IW 0
-#define tr_rotor_terms_SZ_W 0
+#define tr_rotor_terms_SZ_ARG TR_ROTOR_TERMS_SZ_ARG
+#define tr_rotor_terms_SZ_RES TR_ROTOR_TERMS_SZ_RES
+#define tr_rotor_terms_SZ_IW TR_ROTOR_TERMS_SZ_IW
+#define tr_rotor_terms_SZ_W TR_ROTOR_TERMS_SZ_W
 void tr_rotor_terms_casadi_version(int* major, int* minor, int* patch);
 int tr_rotor_terms_casadi_int_size(void);
 int tr_rotor_terms_casadi_real_size(void);

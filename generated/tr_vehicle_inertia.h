@@ -6,8 +6,12 @@
  *              -> (m, r_C[3], I[3, 3])
  *              matrices column-major, as CasADi stores them
  * Total ops:   317
- * Inputs:      derivation sha256 93f1720c6f34b9da (the .py and .jinja files of derive/;
- *              sympy 1.14.0, casadi 3.8.2)
+ * Template:    derive/codegen/templates/kernel.h.jinja
+ * Inputs:      derivation sha256 8807afbdb70c7cb8 over derive/codegen/casadi_c.py,
+ *              derive/codegen/generate.py, derive/codegen/sympy_to_casadi.py,
+ *              derive/codegen/templates/_box.jinja, derive/kinematics.py, derive/operators.py,
+ *              derive/propellers.py; manifest entry vehicle_inertia; sympy 1.14.0, casadi 3.8.2, jinja2
+ *              3.1.6
  * Regenerate:  make derive
  * ======================================================================== */
 #ifndef TR_VEHICLE_INERTIA_H
@@ -24,6 +28,7 @@ extern "C" {
 #endif
 
 #include "tr_real.h"
+#include "tr_dims.h"
 
 #ifndef casadi_int
 #define casadi_int int
@@ -43,10 +48,10 @@ const casadi_int* tr_vehicle_inertia_sparsity_in(casadi_int i);
 const casadi_int* tr_vehicle_inertia_sparsity_out(casadi_int i);
 int tr_vehicle_inertia_work(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w);
 int tr_vehicle_inertia_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w);
-#define tr_vehicle_inertia_SZ_ARG 10
-#define tr_vehicle_inertia_SZ_RES 3
-#define tr_vehicle_inertia_SZ_IW 0
-#define tr_vehicle_inertia_SZ_W 0
+#define tr_vehicle_inertia_SZ_ARG TR_VEHICLE_INERTIA_SZ_ARG
+#define tr_vehicle_inertia_SZ_RES TR_VEHICLE_INERTIA_SZ_RES
+#define tr_vehicle_inertia_SZ_IW TR_VEHICLE_INERTIA_SZ_IW
+#define tr_vehicle_inertia_SZ_W TR_VEHICLE_INERTIA_SZ_W
 void tr_vehicle_inertia_casadi_version(int* major, int* minor, int* patch);
 int tr_vehicle_inertia_casadi_int_size(void);
 int tr_vehicle_inertia_casadi_real_size(void);

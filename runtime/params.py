@@ -83,24 +83,20 @@ import warnings
 
 import numpy as np
 
+from .. import interface as _interface
+
 __all__ = ["FIELDS", "LAWS", "ALLOCS", "ParameterError", "ParameterWarning",
            "load", "validate", "check_initial_error", "reference_matrix", "lyapunov_p",
            "M_FROM_P", "lyapunov_margin", "premise_holds", "premise_report"]
 
-#: The fields of tr_params, in the struct's order.
-FIELDS = ("Lx", "Ly", "Lz", "k", "kT", "m", "g", "r_C", "I", "J", "KP", "KD", "P", "Q1", "M",
-          "gamma", "theta_bar", "theta0", "h_max", "sigma", "p", "kappa", "dt", "T_max",
-          "alpha_max", "theta_max", "phi_filter_hz", "law", "alloc", "adapt")
+#: The fields of tr_params, in the struct's order (derive/interface.py, as tiltmrac.interface).
+FIELDS = _interface.PARAM_FIELDS
 
-#: Names of the adaptive laws (tr_law) and of the allocations (tr_alloc).
-LAWS = ("none", "mrac", "emod")
-ALLOCS = ("independent", "equal", "bounded", "locked")   # tr_alloc order
-ADAPTS = ("blocks", "full")
+#: Names of the adaptive laws (tr_law), the allocations (tr_alloc) and the adaptations (tr_adapt).
+LAWS, ALLOCS, ADAPTS = (_interface.PARAM_CHOICES[k] for k in ("law", "alloc", "adapt"))
 
-_SHAPES = {"r_C": (3,), "I": (3, 3), "J": (3,), "KP": (6, 6), "KD": (6, 6), "P": (12, 12),
-           "Q1": (12, 12), "M": (12, 12), "gamma": (39,), "theta_bar": (39, 6), "theta0": (39, 6)}
-_SCALARS = ("Lx", "Ly", "Lz", "k", "kT", "m", "g", "h_max", "sigma", "p", "kappa", "dt", "T_max",
-            "alpha_max", "theta_max", "phi_filter_hz")
+_SHAPES = {k: s for k, s in _interface.PARAM_SHAPES.items() if s}
+_SCALARS = tuple(k for k, s in _interface.PARAM_SHAPES.items() if not s and k not in _interface.PARAM_CHOICES)
 _SPD = ("I", "KP", "KD", "Q1", "M")                  # symmetric positive definite
 _OPTIONAL = ("P", "theta_bar", "theta0")               # P computed, thetas default to zeros
 _SYM_RTOL = 1e-12                                      # symmetry, relative to max |entry|

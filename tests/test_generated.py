@@ -15,7 +15,7 @@ import pytest
 ROOT = Path(__file__).resolve().parents[1]
 GEN = ROOT / "generated"
 STRICT = ["gcc", "-std=c99", "-Wall", "-Wextra", "-Wpedantic", "-Werror", "-O1", "-c"]
-C_SOURCES = sorted(GEN.glob("tr_*.c")) + [ROOT / "cpp" / n for n in ("tr_bvls.c", "tr_allocation.c", "tr_controller.c")]
+C_SOURCES = sorted(GEN.glob("tr_*.c")) + [ROOT / "cpp" / n for n in ("tr_bvls.c", "tr_allocation.c", "tr_mrac_step.c", "tr_controller.c")]
 
 
 @pytest.fixture(scope="module")

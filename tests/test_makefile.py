@@ -71,7 +71,7 @@ def test_an_edited_source_makes_the_build_stale(fresh, path):
     assert make(fresh, "-q", "build") == 1, f"make build would not rebuild after an edit of {path}"
 
 
-@pytest.mark.parametrize("path", ["derive/mrac.py", "derive/codegen/templates/mrac_step.c.jinja"])
+@pytest.mark.parametrize("path", ["derive/mrac.py", "derive/codegen/templates/kernel.c.jinja", "cpp/bind_controller.pyi"])
 def test_an_edited_derivation_makes_generated_stale(fresh, path):
     touch_after(fresh, path)
     assert make(fresh, "-q", "derive") == 1

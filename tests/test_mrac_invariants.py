@@ -1,4 +1,4 @@
-"""The C of generated/tr_mrac_step.c computes what derive.mrac's step invariants say.
+"""The C of cpp/tr_mrac_step.c computes what derive.mrac's step invariants say.
 
 The template writes the invariants of one RK4 step (e^T P e, e^T M e, a = e^T P B, b = e^T M B,
 c = sigma |a|^p for (46); a and c = sigma |a| for (47)) as C loops, by hand. Here the derivation

@@ -2,7 +2,7 @@
 
 derive.mrac.constrained_rhs_structured (per-step invariants + element updates) is
 checked against derive.mrac.constrained_rhs in SymPy at exact rational points, and
-the template-generated C loops (generated/tr_mrac_step.c) against the flat
+the hand-written C loops (cpp/tr_mrac_step.c) against the flat
 CasADi kernels mrac_rk4 / emod_rk4 and the oracle.
 """
 import numpy as np

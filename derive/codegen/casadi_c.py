@@ -59,11 +59,14 @@ def symbol_table(kernel, sympy_in, sx_in):
 
 
 def to_sx(tr: Translator, expr, arg) -> ca.SX:
-    """Translate one SymPy output (scalar or Matrix) into an SX of the declared shape."""
+    """Translate one SymPy output (scalar or Matrix) into an SX of the declared shape; a
+    row vector stands for a declared vector (the derivation writes e^T X B as a row)."""
     if arg.shape == ():
         return tr(expr[0, 0] if hasattr(expr, "shape") else expr)
     rows = arg.shape[0]
     cols = arg.shape[1] if len(arg.shape) == 2 else 1
+    if len(arg.shape) == 1 and tuple(expr.shape) == (1, rows):
+        expr = expr.T
     if tuple(expr.shape) != (rows, cols):
         raise ValueError(f"{arg.name}: derivation gives shape {expr.shape}, manifest says {(rows, cols)}")
     return ca.vertcat(*[ca.horzcat(*[tr(expr[i, j]) for j in range(cols)]) for i in range(rows)])
@@ -73,10 +76,16 @@ def casadi_function(kernel, casadi_of) -> ca.Function:
     """The CasADi Function tr_<name> of a kernel (SymPy-built or composed)."""
     sx_in = sx_inputs(kernel)
     if kernel.compose is not None:
-        outs = kernel.compose(casadi_of, sx_in)
+        def composed(name):
+            if name not in kernel.composes:
+                raise ValueError(f"kernel {kernel.name} composes {name}, which its entry does not list")
+            return casadi_of(name)
+        outs = kernel.compose(composed, sx_in)
     else:
         sympy_in = {a.name: a.symbols() for a in kernel.inputs}
         exprs = kernel.build(*[sympy_in[a.name] for a in kernel.inputs])
+        if len(exprs) != len(kernel.outputs):
+            raise ValueError(f"{kernel.source_name} gives {len(exprs)} outputs, manifest says {len(kernel.outputs)}")
         tr = Translator(symbol_table(kernel, sympy_in, sx_in))
         outs = [to_sx(tr, x, a) for x, a in zip(exprs, kernel.outputs)]
     outs = [ca.cse(o) for o in outs]
@@ -116,9 +125,14 @@ def postprocess_c(text: str) -> str:
     return _void_unused_parameters(text)
 
 
+_SIZE_MACRO = re.compile(r"^#define (tr_(\w+?)_(SZ_ARG|SZ_RES|SZ_IW|SZ_W)) \d+$", re.M)
+
+
 def postprocess_h(text: str) -> str:
-    """Headers: take casadi_real from tr_real.h."""
-    return _REAL_BLOCK.sub('#include "tr_real.h"\n', text)
+    """Headers: take casadi_real from tr_real.h, and the sizes from tr_dims.h (CasADi's own
+    tr_<k>_SZ_* macros become aliases of TR_<K>_SZ_*, so each size has one definition)."""
+    text = _REAL_BLOCK.sub('#include "tr_real.h"\n#include "tr_dims.h"\n', text)
+    return _SIZE_MACRO.sub(lambda m: f"#define {m.group(1)} TR_{m.group(2).upper()}_{m.group(3)}", text)
 
 
 def _replace_outside_strings(text: str) -> str:

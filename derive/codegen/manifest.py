@@ -1,14 +1,17 @@
 """What is generated: one entry per kernel, in one place (nothing runs at import).
 
-Each kernel names the derivation function it comes from, the paper's equations,
-and its inputs and outputs with shapes; the argument names are the names of the
-Python binding and of the C argument slots. ``build`` maps the SymPy input
-symbols to SymPy outputs; ``compose`` (for RK4) maps CasADi inputs to CasADi
-outputs using the CasADi form of other kernels.
+Each kernel names the derivation function it comes from once (``source``), the
+paper's equations, and its inputs and outputs with shapes; the argument names are
+the names of the Python binding and of the C argument slots. The kernel's SymPy
+outputs are ``source`` called on the input symbols in the order of ``inputs``
+(one Matrix or expression, or a tuple of them, one per output). A kernel built on
+others instead has ``compose``: a function of (the CasADi form of the kernels it
+``composes``, the CasADi inputs) giving the CasADi outputs (for RK4).
 """
 from __future__ import annotations
 
-from dataclasses import dataclass, field
+import math
+from dataclasses import dataclass
 from typing import Callable, Optional
 
 import sympy as sp
@@ -26,10 +29,7 @@ class Arg:
 
     @property
     def numel(self) -> int:
-        n = 1
-        for s in self.shape:
-            n *= s
-        return n
+        return math.prod(self.shape)
 
     def symbols(self):
         """SymPy symbols for this argument: a Symbol, a column, or a matrix."""
@@ -50,15 +50,25 @@ class Kernel:
     summary: str
     inputs: tuple
     outputs: tuple
-    build: Optional[Callable] = None
     compose: Optional[Callable] = None
+    composes: tuple = ()
     bind: bool = True
-    extra: dict = field(default_factory=dict)
 
     @property
     def source_name(self) -> str:
         mod = self.source.__module__.split(".")[-1]
         return f"derive.{mod}.{self.source.__name__}"
+
+    def build(self, *inputs) -> list:
+        """The SymPy outputs of source(*inputs), one per declared output."""
+        out = self.source(*inputs)
+        return list(out) if isinstance(out, (tuple, list)) else [out]
+
+    def description(self) -> str:
+        """The entry as text (name, source, equations, summary, arguments), for its files' hash."""
+        text = lambda args: ", ".join(f"{a.name}{list(a.shape)} {a.doc}" for a in args)
+        return (f"{self.name} {self.source_name} {self.equations} {self.summary} bind={self.bind} "
+                f"composes={self.composes}: ({text(self.inputs)}) -> ({text(self.outputs)})")
 
 
 def A(name, *shape, doc=""):
@@ -76,16 +86,6 @@ theta_hat, theta_bar, dtheta = A("theta_hat", *th), A("theta_bar", *th), A("dthe
 phi = A("phi", N_PHI)
 P, M = A("P", N_E, N_E), A("M", N_E, N_E)
 gamma, h_max, sigma, p_exp = A("gamma", N_PHI), A("h_max"), A("sigma"), A("p")
-
-
-def _vehicle_inertia(alpha, Omega, m_f, r_f, I_f, m_p, J, Lx, Ly, Lz):
-    return list(propellers.vehicle_mass_properties(alpha, Omega, m_f, r_f, I_f, m_p, J, Lx, Ly, Lz))
-
-
-def _rotor_terms(q, qdot, prop, J):
-    rows = [dynamics.inertial_counter_torque(prop, J), dynamics.tilt_rotor_gyroscopic(prop, J),
-            dynamics.gyroscopic(q, qdot, prop, J), dynamics.inertia_rate_torque(q, qdot, prop, J)]
-    return [sp.Matrix.hstack(*rows).T]
 
 
 def _mrac_rk4(cs, ins):
@@ -116,72 +116,66 @@ def _emod_rk4(cs, ins):
 
 KERNELS = (
     Kernel("rotation", kinematics.rotation, "§III-A", "R(q), body to inertial",
-           (q,), (A("R", 3, 3),), build=lambda q: [kinematics.rotation(q)]),
+           (q,), (A("R", 3, 3),)),
     Kernel("euler_rates_matrix", kinematics.euler_rates_matrix, "(1)", "Gamma(q)",
-           (q,), (A("Gamma", 3, 3),), build=lambda q: [kinematics.euler_rates_matrix(q)]),
+           (q,), (A("Gamma", 3, 3),)),
     Kernel("euler_rates_matrix_dot", kinematics.euler_rates_matrix_dot, "(17)", "dGamma/dt",
-           (q, qdot), (A("Gamma_dot", 3, 3),),
-           build=lambda q, qdot: [kinematics.euler_rates_matrix_dot(q, qdot)]),
+           (q, qdot), (A("Gamma_dot", 3, 3),)),
     Kernel("body_rates", kinematics.body_rates, "(1)", "omega = Gamma^-1 qdot[3:6], rad/s, J",
-           (q, qdot), (A("omega", 3),), build=lambda q, qdot: [kinematics.body_rates(q, qdot)]),
+           (q, qdot), (A("omega", 3, doc="rad/s, J"),)),
     Kernel("mass_matrix", dynamics.mass_matrix, "(3)", "generalized mass matrix",
-           (q, r_C, I, m), (A("M", 6, 6),), build=lambda q, r_C, I, m: [dynamics.mass_matrix(q, r_C, I, m)]),
+           (q, r_C, I, m), (A("M", 6, 6),)),
     Kernel("vehicle_inertia", propellers.vehicle_mass_properties, "(7)-(11)",
            "mass, centre of mass and inertia about A of frame + propellers",
            (A("alpha", 4), A("Omega", 4), A("m_f"), A("r_f", 3), A("I_f", 3, 3), A("m_p"), Jp) + geom[:3],
-           (A("m"), A("r_C", 3), A("I", 3, 3)), build=_vehicle_inertia),
-    Kernel("rotor_terms", dynamics.rotational_forcing, "(5), (7)-(11)",
+           (A("m"), A("r_C", 3), A("I", 3, 3))),
+    Kernel("rotor_terms", dynamics.rotor_terms, "(5), (7)-(11)",
            "propeller terms of (5): counter-torque, tilt-rotor gyroscopic, gyroscopic, I_dot omega",
-           (q, qdot, prop, Jp), (A("terms", 4, 3),), build=_rotor_terms),
+           (q, qdot, prop, Jp), (A("terms", 4, 3),)),
     Kernel("dynamics_forces", dynamics.forcing, "(4)-(5)", "[f_dyn,tran; f_dyn,rot]",
-           (q, qdot, r_C, I, m, g, prop, Jp), (A("f", 6),),
-           build=lambda q, qdot, r_C, I, m, g, prop, J: [dynamics.forcing(q, qdot, r_C, I, m, g, prop, J)]),
+           (q, qdot, r_C, I, m, g, prop, Jp), (A("f", 6),)),
     Kernel("input_matrix", dynamics.input_matrix, "(6)", "G(q)",
-           (q,), (A("G", 6, N_U),), build=lambda q: [dynamics.input_matrix(q)]),
+           (q,), (A("G", 6, N_U),)),
     Kernel("regressor", regressor.regressor, "(21)-(22)", "regressor Phi",
-           (q, qdot, m, g), (A("Phi", N_PHI),), build=lambda q, qdot, m, g: [regressor.regressor(q, qdot, m, g)]),
+           (q, qdot, m, g), (A("Phi", N_PHI),)),
     Kernel("theta", regressor.theta, "(19)-(20)", "parameter matrix Theta",
-           (r_C, I), (A("Theta", *th),), build=lambda r_C, I: [regressor.theta(r_C, I)]),
+           (r_C, I), (A("Theta", *th),)),
     Kernel("phi_ref", control.phi_ref, "(12)-(13)", "reference roll angle",
-           (A("v_tran", 3), A("theta_ref"), A("psi_ref"), A("kappa")), (A("phi_ref"),),
-           build=lambda v_tran, theta_ref, psi_ref, kappa: [control.phi_ref(v_tran, theta_ref, psi_ref, kappa)]),
+           (A("v_tran", 3, doc="N, inertial"), A("theta_ref", doc="rad"), A("psi_ref", doc="rad"), A("kappa", doc="N")),
+           (A("phi_ref", doc="rad"),)),
     Kernel("beta", control.beta, "(18)", "feedback-linearizing law",
            (q, qdot, A("q_ref", N_Q), A("qdot_ref", N_Q), A("qddot_ref", N_Q), A("w", 6), theta_bar,
             r_C, I, m, g, prop, Jp, A("KP", 6, 6), A("KD", 6, 6), A("kappa")),
-           (A("v", 6),), build=lambda *a: [control.beta(*a)]),
+           (A("v", 6),)),
     Kernel("control_input", control.control_input, "(14), (16)", "u from v",
-           (A("v", 6), A("q_ref", N_Q)), (A("u", N_U),), build=lambda v, q_ref: [control.control_input(v, q_ref)]),
+           (A("v", 6), A("q_ref", N_Q)), (A("u", N_U, doc="[u5, u1, u2, u3, u4]"),)),
     Kernel("allocation_matrix", allocation.allocation_matrix, "(29)", "Q from geometry",
-           geom, (A("Q", N_U, 8),), build=lambda *a: [allocation.allocation_matrix(*a)]),
+           geom, (A("Q", N_U, 8),)),
     Kernel("allocate_independent", allocation.independent_tilts, "(30)-(32)", "Theorem 4.2",
-           (A("u", N_U),) + geom, (A("T", 4), A("alpha", 4)),
-           build=lambda u, *g: list(allocation.independent_tilts(u, *g)), bind=False),
+           (A("u", N_U),) + geom, (A("T", 4), A("alpha", 4)), bind=False),
     Kernel("allocate_equal", allocation.equal_tilts, "(34)-(35)", "Theorem 4.3",
-           (A("u", N_U),) + geom, (A("T", 4), A("alpha", 4)),
-           build=lambda u, *g: list(allocation.equal_tilts(u, *g)), bind=False),
+           (A("u", N_U),) + geom, (A("T", 4), A("alpha", 4)), bind=False),
     Kernel("lyapunov_p", mrac.lyapunov_p, "(40)", "P for diagonal K_P, K_D, Q_1",
-           (A("kp", 6), A("kd", 6), A("q1", N_E)), (A("P", N_E, N_E),),
-           build=lambda kp, kd, q1: [mrac.lyapunov_p(kp, kd, q1)]),
+           (A("kp", 6, doc="diagonal of K_P"), A("kd", 6, doc="diagonal of K_D"), A("q1", N_E, doc="diagonal of Q_1")),
+           (A("P", N_E, N_E),)),
     Kernel("constraint_h", mrac.constraint_h, "(38)", "constraint function h",
-           (e, dtheta, M, gamma, h_max), (A("h"),), build=lambda *a: [mrac.constraint_h(*a)]),
+           (e, dtheta, M, gamma, h_max), (A("h"),)),
     Kernel("barrier_v", mrac.barrier_v, "(39)", "barrier Lyapunov function V",
-           (e, dtheta, P, M, gamma, h_max), (A("V"),), build=lambda *a: [mrac.barrier_v(*a)]),
+           (e, dtheta, P, M, gamma, h_max), (A("V"),)),
     Kernel("eta", mrac.eta, "(44)", "eta = e^T [P + V M] B",
-           (e, dtheta, P, M, gamma, h_max), (A("eta", 6),), build=lambda *a: [mrac.eta(*a).T]),
+           (e, dtheta, P, M, gamma, h_max), (A("eta", 6),)),
     Kernel("adaptive_w", mrac.adaptive_w, "(36)", "virtual input w",
-           (theta_hat, theta_bar, phi), (A("w", 6),), build=lambda *a: [mrac.adaptive_w(*a)]),
+           (theta_hat, theta_bar, phi), (A("w", 6),)),
     Kernel("mrac_rhs", mrac.constrained_rhs, "(46)", "constrained robust MRAC right-hand side",
-           (theta_hat, e, phi, theta_bar, P, M, gamma, h_max, sigma, p_exp), (A("theta_hat_dot", *th),),
-           build=lambda *a: [mrac.constrained_rhs(*a)]),
+           (theta_hat, e, phi, theta_bar, P, M, gamma, h_max, sigma, p_exp), (A("theta_hat_dot", *th),)),
     Kernel("emod_rhs", mrac.emod_rhs, "(47)", "e-modification right-hand side",
-           (theta_hat, e, phi, P, gamma, sigma), (A("theta_hat_dot", *th),),
-           build=lambda *a: [mrac.emod_rhs(*a)]),
+           (theta_hat, e, phi, P, gamma, sigma), (A("theta_hat_dot", *th),)),
     Kernel("mrac_rk4", mrac.rk4_step, "(46)", "one RK4 step of (46); h_min over the stages",
            (theta_hat, e, phi, theta_bar, P, M, gamma, h_max, sigma, p_exp, A("dt", doc="s")),
-           (A("theta_hat_next", *th), A("h_min")), compose=_mrac_rk4),
+           (A("theta_hat_next", *th), A("h_min")), compose=_mrac_rk4, composes=("mrac_rhs", "constraint_h")),
     Kernel("emod_rk4", mrac.rk4_step, "(47)", "one RK4 step of (47)",
            (theta_hat, e, phi, P, gamma, sigma, A("dt", doc="s")),
-           (A("theta_hat_next", *th),), compose=_emod_rk4),
+           (A("theta_hat_next", *th),), compose=_emod_rk4, composes=("emod_rhs",)),
     # The simulator's plant (derive/plant.py, Kane's method): not the controller's model.
     Kernel("plant_dynamics", plant.plant_equations, "(2)-(11) by Kane's method",
            "plant: M_k u' = F_k of frame + 4 propellers + an external force (the rope)",
@@ -189,5 +183,5 @@ KERNELS = (
             A("r_f", 3, doc="m, body"), A("I_f", 3, 3, doc="kg m², frame's central inertia"), A("m_p", doc="kg"),
             Jp) + geom + (g, prop, A("T", 4, doc="N"), A("F_ext", 3, doc="N, inertial"),
                           A("r_ext", 3, doc="m, body")),
-           (A("M_k", 6, 6), A("F_k", 6)), build=lambda *a: plant.plant_equations(*a)),
+           (A("M_k", 6, 6), A("F_k", 6))),
 )
