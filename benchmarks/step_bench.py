@@ -337,7 +337,7 @@ def kernel_sources() -> list[Path]:
 
 def have_adapt() -> bool:
     """tr_params has the adapt field (D-19: Theta_hat adapts in blocks or in full)."""
-    return "TR_ADAPT_FULL" in (ROOT / "cpp" / "tr_controller.h").read_text()
+    return any("TR_ADAPT_FULL" in p.read_text() for p in (ROOT / "cpp" / "tr_controller.h", ROOT / "generated" / "tr_interface.h"))
 
 
 def w_function() -> str:

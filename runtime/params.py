@@ -83,7 +83,7 @@ import warnings
 
 import numpy as np
 
-from .. import interface as _interface
+from tiltmrac import interface as _interface   # the field lists of derive/interface.py (generated)
 
 __all__ = ["FIELDS", "LAWS", "ALLOCS", "ParameterError", "ParameterWarning",
            "load", "validate", "check_initial_error", "reference_matrix", "lyapunov_p",

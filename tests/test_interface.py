@@ -18,7 +18,7 @@ import numpy as np
 import pytest
 
 import tiltmrac
-from tiltmrac import interface, kernels, kernels_f32
+from tiltmrac import kernels, kernels_f32
 from tiltmrac.runtime import params
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -100,6 +100,7 @@ def test_a_changed_field_follows_into_the_struct_the_binding_and_the_stubs(tmp_p
 
 
 def test_the_module_the_runtime_and_the_stubs_agree_with_the_declaration():
+    from tiltmrac import interface
     for mod in (kernels, kernels_f32):
         assert {n[len("STATUS_"):]: getattr(mod, n) for n in dir(mod)
                 if n.startswith("STATUS_") and n != "STATUS_ERROR_MASK"} == interface.STATUS_BITS
