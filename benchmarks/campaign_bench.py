@@ -58,7 +58,7 @@ def with_cluster(workers: int, jobs):
 
 def one_flight() -> float:
     from tiltmrac.runtime.sim.flight import fly
-    from tiltmrac.runtime.sim.scenario import load
+    from tiltmrac.runtime.mission.scenario import load
 
     with warnings.catch_warnings():
         warnings.simplefilter("ignore")

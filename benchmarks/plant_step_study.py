@@ -63,7 +63,7 @@ log = lambda *a: print(*a, file=sys.stderr, flush=True)  # noqa: E731
 
 # ---------------------------------------------------------------------------- flights
 def scenario(overrides=()):
-    from tiltmrac.runtime.sim.scenario import load
+    from tiltmrac.runtime.mission.scenario import load
     return load(str(ROOT / SCENARIO), list(overrides))
 
 

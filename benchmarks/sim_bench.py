@@ -93,7 +93,7 @@ def scenario_rates(path: Path) -> dict:
 def load_tiltmrac():
     """(fly, scenario) of the tiltmrac simulator; raises when it is not available."""
     from tiltmrac.runtime.sim.flight import fly
-    from tiltmrac.runtime.sim.scenario import load
+    from tiltmrac.runtime.mission.scenario import load
     path = ROOT / SCENARIO
     if not path.exists():
         raise FileNotFoundError(f"{SCENARIO} does not exist")
@@ -149,7 +149,7 @@ def plant_step_in_flight(fly, sc, base: dict, repeats: int) -> dict:
     wall = steps (substeps * plant step + rest); per_step_s and rest_s (s per control step)."""
     import numpy as np
 
-    from tiltmrac.runtime.sim.scenario import load
+    from tiltmrac.runtime.mission.scenario import load
     hz0, walls, subs = float(sc.plant["rate_hz"]), [base["fly_wall_s"]], [sc.substeps]
     for k in FIT_MULTIPLES[1:]:
         sck = load(str(ROOT / SCENARIO), [f"plant.rate_hz={k * hz0:g}"])

@@ -49,9 +49,13 @@ from pathlib import Path
 import numpy as np
 from scipy.linalg import solve_continuous_lyapunov
 
+try:
+    from tiltmrac.runtime.core.geometry import SPIN_SIGNS   # docs/conventions.md
+except ImportError as err:  # pragma: no cover - the venv has it
+    raise SystemExit(f"make_replay.py needs the tiltmrac package (make build): {err}") from None
+
 ROOT = Path(__file__).resolve().parents[1]
 RATE = 150.0
-SPIN_SIGNS = np.array([-1.0, 1.0, -1.0, 1.0])   # docs/conventions.md
 
 # tr_law, tr_alloc of cpp/tr_controller.h
 TR_LAW_MRAC = 1

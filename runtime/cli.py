@@ -12,14 +12,14 @@
 
 ``simulate`` flies one scenario (``runtime/sim/flight.py``) and writes DIR/log.parquet,
 DIR/run.json, DIR/metrics.json; ``report`` draws the figures and the table
-(``runtime/sim/report.py``); ``paper`` flies the paper's scenario with every law into
+(``runtime/report.py``); ``paper`` flies the paper's scenario with every law into
 DIR/<law>/ and reports into DIR/report/; ``sweep`` flies every law at each value of one
 key and prints a Markdown table (``runtime/sim/sweep.py``); ``fly`` is the companion
 computer's control loop over the real links and ``sitl`` the simulated vehicle behind the
 same protocols (docs/flying.md); ``campaign`` flies N random draws with every law on
 Dask (``runtime/campaign/``).
 
-Outcomes (runtime/exit_codes.py holds the one table; docs/simulation.md, docs/flying.md):
+Outcomes (runtime/core/exit_codes.py holds the one table; docs/simulation.md, docs/flying.md):
 
 * bad input (a scenario, configuration, parameter, option, path or run directory that
   is rejected) prints one line ``tiltmrac: error: FILE: 'KEY': PROBLEM`` and exits
@@ -49,11 +49,11 @@ import traceback
 import warnings
 from pathlib import Path
 
-from .exit_codes import ExitCode
-from .flight.config import FlyConfigError
-from .params import ParameterError
-from .sim.logio import RunDirError, check_out_dir, staged_dir
-from .sim.scenario import LAWS, ScenarioError
+from .core.exit_codes import ExitCode
+from .core.laws import LAWS
+from .core.logio import check_out_dir, staged_dir
+from .core.schema import InputError
+from .mission.scenario import ScenarioError
 
 __all__ = ["main"]
 
@@ -92,19 +92,14 @@ class CommandError(RuntimeError):
     """A command that cannot run: a link of fly or sitl that does not open, a bad --fault or --vary, ..."""
 
 
-def _bad_input_errors():
-    from .campaign.draws import DrawError
-    from .campaign.driver import CampaignError
-
-    return (ScenarioError, ParameterError, FlyConfigError, RunDirError, DrawError, CampaignError, CommandError,
-            OSError)
-
-
-_BAD_INPUT = _bad_input_errors()
+#: What a rejected input raises: every validator's error (core/schema.py's InputError: a scenario, the
+#: controller's parameters, a fly configuration, a run directory, a --vary, a campaign), a command
+#: that cannot run, a file that cannot be read.
+_BAD_INPUT = (InputError, CommandError, OSError)
 
 #: Bad-input errors of modules too heavy to import with the command (pymavlink): (module, class).
 #: Such an error can only have been raised once its module is loaded, so it is looked up there.
-_LAZY_BAD_INPUT = ((f"{__package__}.flight.mavlink_link", "SigningKeyError"),)
+_LAZY_BAD_INPUT = ((f"{__package__}.link.mavlink_link", "SigningKeyError"),)
 
 
 def _is_bad_input(err) -> bool:
@@ -156,16 +151,14 @@ def _parser():
     w.add_argument("key", metavar="KEY", help="the swept key, section.key (e.g. motors.time_constant_s)")
     w.add_argument("values", metavar="START:STOP:STEP", help="values: START:STOP:STEP (STOP included) or v1,v2,...")
     w.add_argument("--laws", default=",".join(LAWS), help="comma-separated laws (default: all)")
-    w.add_argument("--set", action="append", default=[], dest="overrides", metavar="section.key=value",
-                   help="override one more key (repeatable)")
+    _set_option(w, "override one more key (repeatable)")
     _debug(w)
     w.set_defaults(run=_sweep)
 
     f = sub.add_parser("fly", help="the companion computer's control loop (autopilot, mocap, servos)")
     f.add_argument("config", metavar="CONFIG", help="fly configuration (TOML), e.g. configs/fly_sitl.toml")
     f.add_argument("--out", metavar="DIR", help="run directory (default: the config's out)")
-    f.add_argument("--set", action="append", default=[], dest="overrides", metavar="section.key=value",
-                   help="override one key of the configuration (repeatable)")
+    _set_option(f, "override one key of the configuration (repeatable)")
     _force(f)
     f.set_defaults(run=_fly)
 
@@ -180,8 +173,7 @@ def _parser():
     v.add_argument("--signing-key", metavar="FILE", help="sign the virtual devices' MAVLink with this key")
     v.add_argument("--fault", action="append", default=[], metavar="KIND@T[:ARG]",
                    help="mocap-drop@T:S, servo-corrupt@T:N, servo-overload@T:ID, autopilot-close@T")
-    v.add_argument("--set", action="append", default=[], dest="overrides", metavar="section.key=value",
-                   help="override one scenario key (repeatable)")
+    _set_option(v, "override one scenario key (repeatable)")
     _force(v, "--truth FILE")
     v.set_defaults(run=_sitl)
 
@@ -197,8 +189,7 @@ def _parser():
                                                           "tcp://HOST:PORT of a running scheduler")
     c.add_argument("--workers", type=int, help="LocalCluster workers (default: one per core)")
     c.add_argument("--out", required=True, metavar="DIR", help="campaign directory (a rerun resumes it)")
-    c.add_argument("--set", action="append", default=[], dest="overrides", metavar="section.key=value",
-                   help="override one scenario key for every run (repeatable)")
+    _set_option(c, "override one scenario key for every run (repeatable)")
     c.add_argument("--quiet", action="store_true", help="no progress bar")
     c.add_argument("--force", action="store_true",
                    help="replace an --out that holds anything but this campaign (default: refuse)")
@@ -208,9 +199,13 @@ def _parser():
 
 
 def _common(p):
-    p.add_argument("--set", action="append", default=[], dest="overrides", metavar="section.key=value",
-                   help="override one key with a TOML value (repeatable), e.g. --set rope.length=1.7")
+    _set_option(p, "override one key with a TOML value (repeatable), e.g. --set rope.length=1.7")
     p.add_argument("--quiet", action="store_true", help="no progress bar")
+
+
+def _set_option(p, help):
+    """--set section.key=value, repeatable, into args.overrides (the loaders parse each text alike)."""
+    p.add_argument("--set", action="append", default=[], dest="overrides", metavar="section.key=value", help=help)
 
 
 def _force(p, what="--out DIR"):
@@ -229,7 +224,7 @@ def _debug(p):
 
 def _simulate(args):
     """Fly, then write the run in one rename; CRASHED when it stopped early (the run is kept)."""
-    from .sim.scenario import load
+    from .mission.scenario import load
 
     check_out_dir(args.out, force=args.force)            # refuse before the flight, not after it
     scenario = load(args.scenario, args.overrides)
@@ -247,7 +242,7 @@ def _report(args):
         if not Path(d, "run.json").is_file():
             raise FileNotFoundError(f"{d}: not a run directory (no run.json)")
     check_out_dir(args.out, force=args.force)
-    make_report = importlib.import_module("tiltmrac.runtime.sim.report").make_report
+    make_report = importlib.import_module("tiltmrac.runtime.report").make_report
     with staged_dir(args.out, force=args.force) as tmp:
         written = [Path(p) for p in make_report([Path(d) for d in args.dirs], tmp)]
     for path in written:
@@ -256,7 +251,7 @@ def _report(args):
 
 def _paper(args):
     """Every law into DIR/<law>/ (staged, renamed in once all flew), then the report into DIR/report/."""
-    from .sim.scenario import load
+    from .mission.scenario import load
 
     if args.scenario == PAPER_SCENARIO and not Path(PAPER_SCENARIO).is_file():
         raise FileNotFoundError(2, "No such file (run from the repository root, or pass --scenario)",
@@ -269,7 +264,7 @@ def _paper(args):
         for law, log in logs.items():
             _write(log, scenario, tmp / law)
     dirs = [out / law for law in LAWS]
-    make_report = importlib.import_module("tiltmrac.runtime.sim.report").make_report
+    make_report = importlib.import_module("tiltmrac.runtime.report").make_report
     with staged_dir(out / "report") as tmp:
         written = [out / "report" / Path(p).relative_to(tmp) for p in make_report(dirs, tmp)]
     stopped = [f"{law} at t = {_t_end(log):.3f} s ({log.failure})" for law, log in logs.items() if not log.completed]
@@ -297,7 +292,6 @@ def _sweep(args):
 
 
 def _fly(args):
-    from .exit_codes import ExitCode
     from .flight import app
     from .flight.servos import ServoBusError
 
@@ -385,10 +379,11 @@ def _t_end(log):
 
 
 def _write(log, scenario, out):
-    """logio.write_run of log into out; returns the written paths."""
-    from .sim.logio import write_run
+    """logio.write_run of log and its metrics into out; returns the written paths."""
+    from .core.logio import write_run
+    from .core.metrics import metrics
 
-    return write_run(out, log, scenario)
+    return write_run(out, log, scenario, metrics(log, T_max=scenario.motors["T_max"]))
 
 
 class _Progress:

@@ -74,14 +74,14 @@ SciPy is needed (imported when P is computed), sympy and casadi never.
 """
 from __future__ import annotations
 
-import difflib
 import math
 import numbers
 import os
-import tomllib
 import warnings
 
 import numpy as np
+
+from .core.schema import InputError, did_you_mean, read_toml
 
 __all__ = ["FIELDS", "LAWS", "ALLOCS", "ParameterError", "ParameterWarning",
            "load", "validate", "check_initial_error", "reference_matrix", "lyapunov_p",
@@ -111,18 +111,19 @@ _MARGIN_RTOL = 1e-12                                   # A_ref^T M + M A_ref <= 
 M_FROM_P = "P"
 
 
-class ParameterError(ValueError):
+class ParameterError(InputError):
     """An invalid controller parameter.
 
     Attributes: ``field`` (the offending field name, or None for a file that is
-    not TOML), ``source`` (the file, or None), ``reason`` (the bare message).
+    not TOML; also ``key``), ``source`` (the file, or None), ``reason`` (the bare message).
     """
 
-    def __init__(self, field, reason, source=None):
-        self.field, self.reason, self.source = field, reason, source
-        where = f"{source}: " if source else ""
-        what = f"parameter '{field}': " if field else ""
-        super().__init__(f"{where}{what}{reason}")
+    KEY_FORMAT = "parameter '{key}': "
+
+    @property
+    def field(self):
+        """The offending field name (the error's key), or None."""
+        return self.key
 
 
 class ParameterWarning(UserWarning):
@@ -138,12 +139,7 @@ def load(path) -> dict:
     field) on invalid TOML or an invalid parameter; OSError if it cannot be read.
     """
     source = os.fspath(path)
-    with open(source, "rb") as f:
-        try:
-            raw = tomllib.load(f)
-        except tomllib.TOMLDecodeError as err:
-            raise ParameterError(None, f"not valid TOML: {err}", source) from None
-    return _validate(raw, source, stacklevel=4)
+    return _validate(read_toml(source, ParameterError), source, stacklevel=4)
 
 
 def validate(raw: dict, *, source=None) -> dict:
@@ -321,9 +317,8 @@ def _check_keys(raw, source):
 
 
 def _suggest(word, choices):
-    lower = {c.lower(): c for c in choices}
-    hit = difflib.get_close_matches(word.lower(), list(lower), n=1, cutoff=0.6)
-    return f"; did you mean '{lower[hit[0]]}'?" if hit else f"; known parameters: {', '.join(choices)}"
+    hit = did_you_mean(word, choices)
+    return f"; did you mean '{hit}'?" if hit else f"; known parameters: {', '.join(choices)}"
 
 
 def _is_number(x):
@@ -395,10 +390,8 @@ def _finite(name, a, source):
 
 def _choice(name, value, allowed, source):
     if not isinstance(value, str) or value not in allowed:
-        hint = ""
-        if isinstance(value, str):
-            hit = difflib.get_close_matches(value.lower(), allowed, n=1, cutoff=0.5)
-            hint = f"; did you mean '{hit[0]}'?" if hit else ""
+        hit = did_you_mean(value, allowed, cutoff=0.5) if isinstance(value, str) else None
+        hint = f"; did you mean '{hit}'?" if hit else ""
         raise ParameterError(name, f"unknown {name} {value!r}, expected one of "
                                    f"{', '.join(repr(a) for a in allowed)}{hint}", source)
     return value

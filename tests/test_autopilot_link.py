@@ -11,8 +11,8 @@ import numpy as np
 import pytest
 
 from tiltmrac.runtime.flight.autopilot import Autopilot, MavlinkAutopilot
-from tiltmrac.runtime.flight.frames import wrap_angle
-from tiltmrac.runtime.flight.mavlink_link import mavlink, open_link
+from tiltmrac.runtime.link.frames import wrap_angle
+from tiltmrac.runtime.link.mavlink_link import mavlink, open_link
 from tiltmrac.runtime.flight.mocap import MocapReceiver
 from tiltmrac.runtime.flight.thrust_map import ThrustMap
 from tiltmrac.runtime.sitl.autopilot import VirtualAutopilot
@@ -270,7 +270,7 @@ def test_odometry_body_frd_velocity_is_rotated(mocap_pair):
 # ------------------------------------------------------------------ import hygiene
 def test_runtime_links_never_import_sympy_or_casadi():
     code = ("import sys\n"
-            "import tiltmrac.runtime.flight.frames, tiltmrac.runtime.flight.mavlink_link\n"
+            "import tiltmrac.runtime.link.frames, tiltmrac.runtime.link.mavlink_link\n"
             "import tiltmrac.runtime.flight.thrust_map, tiltmrac.runtime.flight.autopilot\n"
             "import tiltmrac.runtime.flight.mocap, tiltmrac.runtime.sitl.autopilot, tiltmrac.runtime.sitl.mocap\n"
             "bad = [m for m in ('sympy', 'casadi') if m in sys.modules]\n"

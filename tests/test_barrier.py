@@ -10,8 +10,8 @@ import pytest
 from tiltmrac import kernels
 from tiltmrac.runtime import params
 from tiltmrac.runtime.sim.flight import fly
-from tiltmrac.runtime.sim.metrics import metrics
-from tiltmrac.runtime.sim.scenario import EXTENDS, ScenarioError, load
+from tiltmrac.runtime.core.metrics import metrics
+from tiltmrac.runtime.mission.scenario import EXTENDS, ScenarioError, load
 
 ROOT = Path(__file__).resolve().parents[1]
 CONFIG = ROOT / "configs" / "paper.toml"

@@ -19,7 +19,7 @@ import pytest
 
 from tiltmrac.runtime.campaign.draws import DrawError, draw, overrides, parse_vary
 from tiltmrac.runtime.campaign.driver import CampaignError, finished_runs, fly_draw, run_campaign
-from tiltmrac.runtime.sim.scenario import load
+from tiltmrac.runtime.mission.scenario import load
 
 ROOT = Path(__file__).resolve().parents[1]
 SCENARIO = str(ROOT / "scenarios" / "paper_cart.toml")

@@ -12,7 +12,7 @@ import pytest
 
 from tiltmrac.runtime import cli
 from tiltmrac.runtime import params as P
-from tiltmrac.runtime.sim import logio
+from tiltmrac.runtime.core import logio
 
 ROOT = Path(__file__).resolve().parents[1]
 PAPER = str(ROOT / "scenarios" / "paper_cart.toml")
@@ -63,9 +63,9 @@ def report(monkeypatch):
             p.write_text("x")
         return paths
 
-    module = types.ModuleType("tiltmrac.runtime.sim.report")
+    module = types.ModuleType("tiltmrac.runtime.report")
     module.make_report = make_report
-    monkeypatch.setitem(sys.modules, "tiltmrac.runtime.sim.report", module)
+    monkeypatch.setitem(sys.modules, "tiltmrac.runtime.report", module)
     return calls
 
 

@@ -12,8 +12,8 @@ import pytest
 
 from cli_inputs import PAPER, assert_one_line_error, run_main, snapshot, write_fly_config
 from tiltmrac.runtime import cli
-from tiltmrac.runtime.exit_codes import ExitCode
-from tiltmrac.runtime.sim import scenario as S
+from tiltmrac.runtime.core.exit_codes import ExitCode
+from tiltmrac.runtime.mission import scenario as S
 
 
 @pytest.fixture(scope="module")

@@ -13,7 +13,7 @@ import pytest
 
 from cli_inputs import PAPER, ROOT, assert_one_line_error, fly_config_text, run_main, snapshot, write_fly_config
 from tiltmrac.runtime import cli
-from tiltmrac.runtime.sim import logio
+from tiltmrac.runtime.core import logio
 
 TILTMRAC = Path(sys.executable).with_name("tiltmrac")
 SHORT = ["--set", "duration_s=0.3", "--quiet"]

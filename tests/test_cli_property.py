@@ -23,7 +23,7 @@ from hypothesis import strategies as st
 
 from cli_inputs import PAPER, fly_config_text, run_main, snapshot, toml_dumps
 from tiltmrac.runtime.flight import config as C
-from tiltmrac.runtime.sim import scenario as S
+from tiltmrac.runtime.mission import scenario as S
 
 SCENARIO_DOC = tomllib.loads(PAPER.read_text())
 SCENARIO_TEXT = PAPER.read_text()

@@ -4,7 +4,7 @@ The plant (runtime/sim/plant.py) is the controller's own nominal model (2) -- th
 same m, r_C, I, J and geometry -- integrated with RK4 at 1 kHz, with the thrusts and
 tilts of each command held over the control period dt of configs/paper.toml
 (1/150 s) and ideal tilt servos. The reference is the paper's Section VI mission
-(runtime/sim/reference.py): hover at 1 m for 7 s, 2 m toward -X over [7, 15] s,
+(runtime/mission/reference.py): hover at 1 m for 7 s, 2 m toward -X over [7, 15] s,
 hover, 1 m toward +X over [22, 26] s, hover until 30 s.
 
 The vehicle starts off the reference, DX0 = 2 cm in x, y and z and 0.02 rad in yaw
@@ -53,10 +53,10 @@ from tiltmrac.runtime import params as P
 
 try:
     from tiltmrac.runtime.sim import Plant, paper_mission
-    from tiltmrac.runtime.sim.reference import PAPER_DURATION, PAPER_HOVERS, PAPER_X0
+    from tiltmrac.runtime.mission.reference import PAPER_DURATION, PAPER_HOVERS, PAPER_X0
 except ImportError:   # the package not rebuilt yet: the sources (tests/conftest.py puts the root on sys.path)
     from runtime.sim import Plant, paper_mission
-    from runtime.sim.reference import PAPER_DURATION, PAPER_HOVERS, PAPER_X0
+    from runtime.mission.reference import PAPER_DURATION, PAPER_HOVERS, PAPER_X0
 
 ROOT = Path(__file__).resolve().parents[1]
 CONFIG = ROOT / "configs" / "paper.toml"

@@ -11,9 +11,9 @@ import numpy as np
 import pytest
 
 from tiltmrac.runtime import params
-from tiltmrac.runtime.sim import report
+from tiltmrac.runtime import report
 from tiltmrac.runtime.sim.flight import fly
-from tiltmrac.runtime.sim.scenario import load
+from tiltmrac.runtime.mission.scenario import load
 
 PAPER = Path(__file__).resolve().parents[1] / "scenarios" / "paper_cart.toml"
 

@@ -13,8 +13,8 @@ import numpy as np
 import pytest
 
 from tiltmrac.runtime.flight import flightlog as F
-from tiltmrac.runtime.sim import logio
-from tiltmrac.runtime.sim import metrics as M
+from tiltmrac.runtime.core import logio
+from tiltmrac.runtime.core import metrics as M
 
 T_MAX = 10.0
 HZ = 150.0

@@ -13,15 +13,15 @@ import numpy as np
 import pytest
 
 from tiltmrac.runtime.flight import flightlog as F
-from tiltmrac.runtime.sim import logio
-from tiltmrac.runtime.sim import metrics as M
+from tiltmrac.runtime.core import logio
+from tiltmrac.runtime.core import metrics as M
 
 #: Row i of the tests, the same in the test process and in the child that is killed:
 #: every float column a distinct value (some -0.0, inf, NaN), a few left out of each row
 #: (NaN expected), the rope and cart never given (a flight has no rope sensor).
 ROW_SRC = '''
 import math
-from tiltmrac.runtime.sim import logio
+from tiltmrac.runtime.core import logio
 
 ABSENT = ("rope_tension", "cart_x", "cart_y")
 FLOATS = [n for n in logio.COLUMNS[1:] if n != "status" and n not in ABSENT] + [
@@ -95,7 +95,7 @@ def test_rows_come_back_exactly_and_the_report_draws_them(tmp_path):
     assert summary["loop"]["cycles"] == 400 and run["stream"] == {"file": "flight.arrows", "ended": "eos", "rows": 400}
     assert run["extra_columns"] == EXTRAS
 
-    from tiltmrac.runtime.sim.report import make_report
+    from tiltmrac.runtime.report import make_report
     written = make_report([d], tmp_path / "report")
     assert all(p.is_file() and p.stat().st_size > 0 for p in written)
     assert any(p.name == "fig4_trajectory.png" for p in written)

@@ -17,7 +17,7 @@ import pytest
 from tiltmrac.runtime.flight import app
 from tiltmrac.runtime.flight.autopilot import MavlinkAutopilot
 from tiltmrac.runtime.flight.flightlog import EVENTS, EventTally, FlightRecorder, read_events
-from tiltmrac.runtime.flight.mavlink_link import MAX_DATAGRAMS_PER_POLL, mavlink, open_link, screen
+from tiltmrac.runtime.link.mavlink_link import MAX_DATAGRAMS_PER_POLL, mavlink, open_link, screen
 from tiltmrac.runtime.flight.thrust_map import ThrustMap
 
 ROOT = Path(__file__).resolve().parents[1]

@@ -13,14 +13,14 @@ import pytest
 
 from test_runner import CONFIG, FakeAutopilot, FakeMocap, FakeServos, Recorder, fly_for
 from tiltmrac.runtime import cli
-from tiltmrac.runtime.exit_codes import ExitCode
+from tiltmrac.runtime.core.exit_codes import ExitCode
 from tiltmrac.runtime.flight import app
 from tiltmrac.runtime.flight.config import load_fly_config
 from tiltmrac.runtime.flight.flightlog import EVENTS, read_events
 from tiltmrac.runtime.flight.mocap import MocapSample
 from tiltmrac.runtime.flight.runner import Runner
 from tiltmrac.runtime.flight.servos import FAULTS, ServoBus, ServoBusError
-from tiltmrac.runtime.sim.scenario import load
+from tiltmrac.runtime.mission.scenario import load
 from tiltmrac.runtime.sitl import app as sitl_app
 from tiltmrac.runtime.sitl.servos import VirtualServoBus
 

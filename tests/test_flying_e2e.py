@@ -19,9 +19,9 @@ import pytest
 
 from tiltmrac.runtime.flight import app
 from tiltmrac.runtime.sim.flight import fly as simulate
-from tiltmrac.runtime.sim.logio import read_run
-from tiltmrac.runtime.sim.metrics import metrics
-from tiltmrac.runtime.sim.scenario import load
+from tiltmrac.runtime.core.logio import read_run
+from tiltmrac.runtime.core.metrics import metrics
+from tiltmrac.runtime.mission.scenario import load
 
 ROOT = Path(__file__).resolve().parents[1]
 SCENARIO = str(ROOT / "scenarios" / "paper_cart.toml")
@@ -295,7 +295,7 @@ def test_signed_links_ignore_and_log_unsigned_and_foreign_packets(sitl_factory, 
 
     from pymavlink.dialects.v20 import common as mavlink2
 
-    from tiltmrac.runtime.flight.mavlink_link import open_link
+    from tiltmrac.runtime.link.mavlink_link import open_link
 
     key = tmp_path / "key.bin"
     key.write_bytes(os.urandom(32))

@@ -1,10 +1,10 @@
-"""runtime/flight/frames.py: the NED/FRD <-> tiltmrac maps are one consistent change of frame."""
+"""runtime/link/frames.py: the NED/FRD <-> tiltmrac maps are one consistent change of frame."""
 import math
 
 import numpy as np
 import pytest
 
-from tiltmrac.runtime.flight.frames import (C, attitude_from_mavlink, attitude_to_mavlink, ned_to_ours,
+from tiltmrac.runtime.link.frames import (C, attitude_from_mavlink, attitude_to_mavlink, ned_to_ours,
                                             ours_to_ned, quaternion_from_euler, rotation_from_quaternion,
                                             rotation_zyx, wrap_angle)
 

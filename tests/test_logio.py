@@ -1,4 +1,4 @@
-"""Run directories (runtime/sim/logio.py): the Parquet round trip is exact, every column of
+"""Run directories (runtime/core/logio.py): the Parquet round trip is exact, every column of
 docs/simulation.md is there in order, run.json and metrics.json say what was flown."""
 import json
 import re
@@ -8,11 +8,16 @@ import numpy as np
 import pyarrow.parquet as pq
 import pytest
 
-from tiltmrac.runtime.sim import logio, metrics as M
-from tiltmrac.runtime.sim import scenario as S
+from tiltmrac.runtime.core import logio, metrics as M
+from tiltmrac.runtime.mission import scenario as S
 
 ROOT = Path(__file__).resolve().parents[1]
 PAPER = ROOT / "scenarios" / "paper_cart.toml"
+
+
+def write_run(out, log, scenario):
+    """logio.write_run with the run's metrics (the scenario's motors.T_max)."""
+    return logio.write_run(out, log, scenario, M.metrics(log, T_max=scenario.motors["T_max"]))
 
 
 def docs_columns():
@@ -64,7 +69,7 @@ def test_columns_are_the_docs_table():
 
 def test_round_trip_is_exact(tmp_path, paper):
     log = random_log()
-    paths = logio.write_run(tmp_path / "run", log, paper)
+    paths = write_run(tmp_path / "run", log, paper)
     assert [p.name for p in paths] == ["log.parquet", "run.json", "metrics.json"]
     assert all(p.is_file() for p in paths)
     back, metrics = logio.read_run(tmp_path / "run")
@@ -80,7 +85,7 @@ def test_round_trip_is_exact(tmp_path, paper):
 
 
 def test_parquet_holds_one_typed_column_per_name_and_the_run_in_its_metadata(tmp_path, paper):
-    logio.write_run(tmp_path, random_log(n=10), paper)
+    write_run(tmp_path, random_log(n=10), paper)
     table = pq.read_table(tmp_path / "log.parquet")
     assert tuple(table.column_names) == logio.COLUMNS and table.num_rows == 10
     types = {f.name: str(f.type) for f in table.schema}
@@ -94,7 +99,7 @@ def test_run_json_records_what_was_flown(tmp_path):
     scenario = S.load(PAPER, ["rope.length=2.0", "seed=5"]).with_law("emod")
     log = random_log(n=20, completed=False, failure="ground")
     log.law = "emod"
-    logio.write_run(tmp_path, log, scenario)
+    write_run(tmp_path, log, scenario)
     run = json.loads((tmp_path / "run.json").read_text())
     assert run["scenario"] == "paper_cart" and run["law"] == "emod"
     assert run["overrides"] == ["rope.length=2.0", "seed=5"] and run["seed"] == 5
@@ -108,14 +113,14 @@ def test_run_json_records_what_was_flown(tmp_path):
 def test_run_json_effective_values_follow_the_log_law(tmp_path, paper):
     log = random_log(n=5)
     log.law = "pd"
-    logio.write_run(tmp_path, log, paper)                       # scenario says crmrac, the log pd
+    write_run(tmp_path, log, paper)                       # scenario says crmrac, the log pd
     assert json.loads((tmp_path / "run.json").read_text())["effective"]["controller"]["law"] == "pd"
 
 
 def test_json_files_are_strict_json(tmp_path, paper):
     log = random_log(n=50)
     log.columns["q_x"][3] = np.nan                             # a non-finite norm becomes null
-    logio.write_run(tmp_path, log, paper)
+    write_run(tmp_path, log, paper)
     for name in ("run.json", "metrics.json"):
         text = (tmp_path / name).read_text()
         json.loads(text, parse_constant=lambda c: pytest.fail(f"{name} holds {c}"))
@@ -126,11 +131,11 @@ def test_write_run_refuses_another_scenarios_log(tmp_path, paper):
     log = random_log(n=5)
     log.scenario = "other"
     with pytest.raises(ValueError, match="other"):
-        logio.write_run(tmp_path, log, paper)
+        write_run(tmp_path, log, paper)
 
 
 def test_read_run_notices_disagreeing_files(tmp_path, paper):
-    logio.write_run(tmp_path, random_log(n=5), paper)
+    write_run(tmp_path, random_log(n=5), paper)
     run = json.loads((tmp_path / "run.json").read_text())
     (tmp_path / "run.json").write_text(json.dumps(dict(run, law="emod")))
     with pytest.raises(ValueError, match="log.parquet"):
@@ -145,7 +150,7 @@ def test_read_run_notices_disagreeing_files(tmp_path, paper):
 def test_empty_log_round_trips(tmp_path, paper):
     log = logio.FlightLog(columns=logio.zeros_columns(0), law="crmrac", scenario="paper_cart",
                           completed=False, failure="diverged", wall_s=0.0)
-    logio.write_run(tmp_path, log, paper)
+    write_run(tmp_path, log, paper)
     back, metrics = logio.read_run(tmp_path)
     assert back.steps == 0 and tuple(back.columns) == logio.COLUMNS
     assert metrics["pos_err_L2"] is None and metrics["completed"] is False
@@ -206,7 +211,7 @@ def with_extra(log, n):
 
 def test_extra_columns_round_trip_exactly_after_the_standard_ones(tmp_path, paper):
     log = with_extra(random_log(n=50), 50)
-    logio.write_run(tmp_path, log, paper)
+    write_run(tmp_path, log, paper)
     table = pq.read_table(tmp_path / "log.parquet")
     assert tuple(table.column_names) == logio.COLUMNS + ("loop_period_s", "mode", "servo_ok")
     back, metrics = logio.read_run(tmp_path)
@@ -227,7 +232,7 @@ def test_extra_columns_are_checked():
 
 
 def test_read_run_notices_extra_columns_run_json_does_not_list(tmp_path, paper):
-    logio.write_run(tmp_path, with_extra(random_log(n=10), 10), paper)
+    write_run(tmp_path, with_extra(random_log(n=10), 10), paper)
     run = json.loads((tmp_path / "run.json").read_text())
     (tmp_path / "run.json").write_text(json.dumps(dict(run, extra_columns=["mode"])))
     with pytest.raises(ValueError, match="extra columns"):
@@ -237,7 +242,7 @@ def test_read_run_notices_extra_columns_run_json_does_not_list(tmp_path, paper):
 def test_write_flight_run_needs_no_scenario(tmp_path):
     log = with_extra(random_log(n=30, completed=False, failure="interrupted"), 30)
     log.meta = {"T_max": 8.0}
-    paths = logio.write_flight_run(tmp_path, log, T_max=8.0, record={"source": "flight", "summary": {"x": 1}})
+    paths = logio.write_flight_run(tmp_path, log, metrics=M.metrics(log, 8.0), record={"source": "flight", "summary": {"x": 1}})
     assert all(p.is_file() for p in paths)
     run = json.loads((tmp_path / "run.json").read_text())
     assert run["source"] == "flight" and run["summary"] == {"x": 1} and run["steps"] == 30
@@ -246,4 +251,4 @@ def test_write_flight_run_needs_no_scenario(tmp_path):
     assert (back.completed, back.failure, back.meta) == (False, "interrupted", {"T_max": 8.0})
     assert metrics == json.loads(json.dumps(M.metrics(log, 8.0)))
     with pytest.raises(ValueError, match="steps"):
-        logio.write_flight_run(tmp_path, log, T_max=8.0, record={"steps": 1})
+        logio.write_flight_run(tmp_path, log, metrics=M.metrics(log, 8.0), record={"steps": 1})

@@ -16,7 +16,7 @@ import pytest
 import tiltmrac
 from tiltmrac.runtime import params
 from tiltmrac.runtime.sim.flight import fly
-from tiltmrac.runtime.sim.scenario import load
+from tiltmrac.runtime.mission.scenario import load
 
 ROOT = Path(__file__).resolve().parents[1]
 CONFIG = ROOT / "configs" / "paper.toml"

@@ -1,4 +1,4 @@
-"""runtime/flight/mavlink_link.py: what the link drops, how it reports it, and what it accepts.
+"""runtime/link/mavlink_link.py: what the link drops, how it reports it, and what it accepts.
 
 Loopback UDP only, ephemeral ports, every wait bounded. Hostile packets come from a raw
 pymavlink encoder on a plain socket, so each one is exactly what the test says.
@@ -11,7 +11,7 @@ import time
 import pytest
 from pymavlink.dialects.v20 import common as mavlink
 
-from tiltmrac.runtime.flight.mavlink_link import (SigningKeyError, load_signing_key, open_link,
+from tiltmrac.runtime.link.mavlink_link import (SigningKeyError, load_signing_key, open_link,
                                                   signing_timestamp_now)
 
 KEY = bytes(range(32))

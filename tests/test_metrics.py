@@ -1,4 +1,4 @@
-"""Metrics of a run (runtime/sim/metrics.py): on synthetic logs whose norms are known in
+"""Metrics of a run (runtime/core/metrics.py): on synthetic logs whose norms are known in
 closed form, every key of docs/simulation.md equals the hand-computed value (D-13 norms)."""
 import json
 import math
@@ -8,8 +8,8 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from tiltmrac.runtime.sim import logio
-from tiltmrac.runtime.sim import metrics as M
+from tiltmrac.runtime.core import logio
+from tiltmrac.runtime.core import metrics as M
 
 ROOT = Path(__file__).resolve().parents[1]
 T_MAX = 10.0

@@ -10,7 +10,7 @@ ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT / "tools"))
 import mutants  # noqa: E402
 
-from tiltmrac.runtime.exit_codes import ExitCode  # noqa: E402
+from tiltmrac.runtime.core.exit_codes import ExitCode  # noqa: E402
 
 #: the four gaps of the mutation run these mutants extend (each has its own test now)
 ISSUE_SNIPPETS = ("tension * n[2]", "abs(th) >= theta_max", "(cols < 3)", 'f"seed={noise_seed}"')
@@ -18,7 +18,7 @@ ISSUE_SNIPPETS = ("tension * n[2]", "abs(th) >= theta_max", "(cols < 3)", 'f"see
 KILLED = '''
 [[mutant]]
 name = "l2-without-root"
-file = "runtime/sim/metrics.py"
+file = "runtime/core/metrics.py"
 original = "return math.sqrt(float(np.trapezoid(magnitude ** 2, t)))"
 replacement = "return float(np.trapezoid(magnitude ** 2, t))"
 tests = ["tests/test_metrics.py"]
@@ -27,7 +27,7 @@ why = "the L2 norm without its square root"
 SURVIVES = '''
 [[mutant]]
 name = "a-comment"
-file = "runtime/sim/metrics.py"
+file = "runtime/core/metrics.py"
 original = "#: metrics.json's keys, in docs/simulation.md's order."
 replacement = "#: the keys of metrics.json."
 tests = ["tests/test_metrics.py::test_constant_signals"]
@@ -45,7 +45,7 @@ def harness(tmp_path, text, *args):
 
 def checkout_state():
     return subprocess.run(["git", "status", "--porcelain", "--untracked-files=no"], cwd=ROOT,
-                          capture_output=True, text=True).stdout, (ROOT / "runtime/sim/metrics.py").read_bytes()
+                          capture_output=True, text=True).stdout, (ROOT / "runtime/core/metrics.py").read_bytes()
 
 
 def test_a_known_bug_is_killed_in_a_scratch_copy(tmp_path):
@@ -67,7 +67,7 @@ def test_a_stale_mutant_is_an_error_not_a_skip(tmp_path):
     r = harness(tmp_path, KILLED.replace("magnitude ** 2, t)))", "magnitude ** 3, t)))"))
     assert r.returncode == ExitCode.BAD_INPUT
     assert r.stderr.strip().count("\n") == 0 and "'l2-without-root' is stale" in r.stderr
-    assert "found 0 times in runtime/sim/metrics.py" in r.stderr
+    assert "found 0 times in runtime/core/metrics.py" in r.stderr
 
 
 @pytest.mark.parametrize("change, message", [

@@ -1,7 +1,7 @@
 """Checks that a mutation run found missing, each aimed at a bug a developer could really make.
 
 * the cart's normal force under a taut rope (cpp/sim/tr_sim.c: m_c g + T n_z, the rope lifts);
-* the pitch-reference limit for a negative pitch (runtime/sim/scenario.py: |theta| < theta_max);
+* the pitch-reference limit for a negative pitch (runtime/mission/scenario.py: |theta| < theta_max);
 * the D-19 block mask at its column boundary (runtime/params.py: Theta^T = blockdiag(3 x 9, 3 x 30));
 * the campaign's noise seed reaching the flight (runtime/campaign/driver.py);
 * the phi_ref filter's step response (cpp/tr_controller.c, the reference roll's critically damped
@@ -19,8 +19,8 @@ from tiltmrac.runtime import params
 from tiltmrac.runtime.campaign.draws import draw, overrides, parse_vary
 from tiltmrac.runtime.campaign.driver import fly_draw
 from tiltmrac.runtime.sim import flight
-from tiltmrac.runtime.sim.metrics import metrics
-from tiltmrac.runtime.sim.scenario import ScenarioError, load
+from tiltmrac.runtime.core.metrics import metrics
+from tiltmrac.runtime.mission.scenario import ScenarioError, load
 
 SCENARIO = "scenarios/paper_cart.toml"
 pytestmark = pytest.mark.filterwarnings("ignore::tiltmrac.runtime.params.ParameterWarning")

@@ -1,4 +1,4 @@
-"""The perfect-model plant (runtime/sim/plant.py) and the mission reference (runtime/sim/reference.py).
+"""The perfect-model plant (runtime/sim/plant.py) and the mission reference (runtime/mission/reference.py).
 
 Plant: hover at the analytic trim stays put; free fall accelerates at -g; with zero
 gravity and no thrust, kinetic energy, linear momentum and angular momentum about
@@ -16,10 +16,10 @@ from tiltmrac import kernels
 
 try:
     from tiltmrac.runtime.sim import Plant, paper_mission, tilt_matrix
-    from tiltmrac.runtime.sim import reference
+    from tiltmrac.runtime.mission import reference
 except ImportError:   # the package not rebuilt yet: the sources (tests/conftest.py puts the root on sys.path)
     from runtime.sim import Plant, paper_mission, tilt_matrix
-    from runtime.sim import reference
+    from runtime.mission import reference
 
 # The controller's nominal model of the paper (Section VI-A, decision D-12) and a
 # two-blade propeller inertia (blade along x).

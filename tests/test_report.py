@@ -1,4 +1,4 @@
-"""The report (runtime/sim/report.py): Figs. 4-10, table1.md and summary.json from run directories.
+"""The report (runtime/report.py): Figs. 4-10, table1.md and summary.json from run directories.
 
 The runs are synthetic: a paper-like mission sampled at 50 Hz, one log per law
 with chosen metrics, so every number the report prints can be checked by hand.
@@ -16,8 +16,8 @@ import numpy as np
 import pytest
 from matplotlib.image import imread
 
-from tiltmrac.runtime.sim import report
-from tiltmrac.runtime.sim.reference import paper_mission
+from tiltmrac.runtime import report
+from tiltmrac.runtime.mission.reference import paper_mission
 
 ROOT = Path(__file__).resolve().parents[1]
 T_MAX = 10.0  # N per propeller
@@ -130,7 +130,7 @@ def columns_of(law, **kw):
 def run_maker(root, monkeypatch):
     """Make run directories under root; read_run answers from an in-memory table of (log, metrics)."""
     table = {}
-    monkeypatch.setattr(report, "_read_run", lambda d: table[str(d)])
+    monkeypatch.setattr(report, "read_run", lambda d: table[str(d)])
 
     def make(name, log, metrics):
         d = root / name
@@ -342,9 +342,9 @@ def test_bad_logs_are_named(runs):
 
 def test_round_trip_through_logio(tmp_path):
     """Real files: logio.write_run of the paper scenario, then the report (skipped until they exist)."""
-    logio = pytest.importorskip("tiltmrac.runtime.sim.logio")
-    pytest.importorskip("tiltmrac.runtime.sim.metrics")
-    scenario = pytest.importorskip("tiltmrac.runtime.sim.scenario")
+    logio = pytest.importorskip("tiltmrac.runtime.core.logio")
+    metrics = pytest.importorskip("tiltmrac.runtime.core.metrics").metrics
+    scenario = pytest.importorskip("tiltmrac.runtime.mission.scenario")
     path = ROOT / "scenarios" / "paper_cart.toml"
     if not path.is_file():
         pytest.skip(f"no {path}")
@@ -355,7 +355,7 @@ def test_round_trip_through_logio(tmp_path):
         cols = columns_of(law)
         log = logio.FlightLog(columns={c: cols[c] for c in logio.COLUMNS}, law=law, scenario=scen.name,
                               completed=True, failure=None, wall_s=1.0, meta=meta)
-        logio.write_run(tmp_path / law, log, scen)
+        logio.write_run(tmp_path / law, log, scen, metrics(log, T_max=t_max))
         dirs.append(tmp_path / law)
     paths = report.make_report(dirs, tmp_path / "report")
     assert len(paths) == 9 and all(p.stat().st_size > 0 for p in paths)
@@ -368,7 +368,7 @@ def test_round_trip_through_logio(tmp_path):
 
 
 def test_report_imports_no_derivation_tools():
-    code = ("import sys, tiltmrac.runtime.sim.report\n"
+    code = ("import sys, tiltmrac.runtime.report\n"
             "bad = sorted(m for m in ('sympy', 'casadi', 'jinja2') if m in sys.modules)\n"
             "assert not bad, bad")
     subprocess.run([sys.executable, "-c", code], check=True, cwd="/")

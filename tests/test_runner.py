@@ -8,7 +8,7 @@ from tiltmrac.runtime.flight.autopilot import AttitudeSample
 from tiltmrac.runtime.flight.config import load_fly_config
 from tiltmrac.runtime.flight.mocap import MocapSample
 from tiltmrac.runtime.flight.runner import FAILSAFE, MODE, Runner
-from tiltmrac.runtime.sim.scenario import load
+from tiltmrac.runtime.mission.scenario import load
 
 CONFIG = "configs/fly_sitl.toml"
 pytestmark = pytest.mark.filterwarnings("ignore::tiltmrac.runtime.params.ParameterWarning")

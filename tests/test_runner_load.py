@@ -6,7 +6,7 @@ import pytest
 from test_runner import fly_for, follow_reference, failsafes, runner
 
 from tiltmrac.runtime.flight.runner import BLIND_HOLD_S, LAND_TIMEOUT_S, MOCAP_FRESH_SAMPLES, MODE
-from tiltmrac.runtime.sim.scenario import load
+from tiltmrac.runtime.mission.scenario import load
 from tiltmrac.runtime.sitl import vehicle as sitl_vehicle
 
 pytestmark = pytest.mark.filterwarnings("ignore::tiltmrac.runtime.params.ParameterWarning")

@@ -1,4 +1,4 @@
-"""Scenario files (runtime/sim/scenario.py, docs/simulation.md): the loader names every bad key
+"""Scenario files (runtime/mission/scenario.py, docs/simulation.md): the loader names every bad key
 and value, overrides land where they say, and scenarios/paper_cart.toml is the paper's test."""
 import copy
 import json
@@ -11,8 +11,9 @@ import numpy as np
 import pytest
 
 from tiltmrac.runtime import params as P
-from tiltmrac.runtime.sim import scenario as S
-from tiltmrac.runtime.sim.reference import minimum_jerk, paper_mission
+from tiltmrac.runtime.mission import scenario as S
+from tiltmrac.runtime.core.geometry import frame_properties
+from tiltmrac.runtime.mission.reference import minimum_jerk, paper_mission
 
 ROOT = Path(__file__).resolve().parents[1]
 PAPER = ROOT / "scenarios" / "paper_cart.toml"
@@ -143,7 +144,7 @@ def test_paper_true_vehicle_is_the_mass_budget(paper):
     # the rope hangs from the hitch of the budget, on the edge facing the cart
     np.testing.assert_array_equal(paper.rope["attach_body"], [0.22, 0.0, -0.03])
     assert paper.cart["position"][0] > paper.rope["attach_body"][0]
-    assert np.all(np.linalg.eigvalsh(S.frame_inertia(v)) > 0)
+    assert np.all(np.linalg.eigvalsh(frame_properties(v)[2]) > 0)
 
 
 @pytest.mark.parametrize("law", LAWS)

@@ -13,7 +13,7 @@ import pytest
 
 from tiltmrac import kernels
 from tiltmrac.runtime.sim import flight
-from tiltmrac.runtime.sim.scenario import load
+from tiltmrac.runtime.mission.scenario import load
 
 SCENARIO = "scenarios/paper_cart.toml"
 pytestmark = pytest.mark.filterwarnings("ignore::tiltmrac.runtime.params.ParameterWarning")

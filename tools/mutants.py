@@ -47,7 +47,7 @@ from pathlib import Path
 
 ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))
-from runtime.exit_codes import ExitCode  # noqa: E402  (the repository's own table)
+from runtime.core.exit_codes import ExitCode  # noqa: E402  (the repository's own table)
 
 MUTANTS_DIR = ROOT / "tests" / "mutants"
 SURVIVED = 1                                     # exit status: a mutant survived

@@ -40,10 +40,11 @@ import numpy as np
 from matplotlib.figure import Figure
 
 from .. import params as _params
+from ..core.laws import LAW_LABEL, LAW_STYLE
+from ..core.metrics import metrics
+from ..mission.scenario import load as load_scenario
+from ..report import DPI
 from ..sim.flight import fly
-from ..sim.metrics import metrics
-from ..sim.report import DPI, LAW_LABEL, LAW_STYLE
-from ..sim.scenario import load as load_scenario
 from .driver import campaign_meta, check_or_write_meta, finished_runs, fly_draw, gather, write_part
 from .summary import normalize, percentiles, read_runs, wilson_interval
 
@@ -435,34 +436,38 @@ def _share_text(k, n, ci):
 
 
 def grid_table(grid: dict) -> list[str]:
-    lines = ["| M | h_max | law | left C: k/n (%, 95 % CI) | crashed: k/n (%, 95 % CI) | h_min p5 / p50 / p95 "
-             "| ‖r − r_ref‖∞ p50 (m) | ‖θ‖∞ p50 (deg) |",
-             "|---|---|---|---|---|---|---|---|"]
-    for m in SCENARIOS:
-        for h in H_MAX:
-            for law in LAWS:
-                s = grid[(m, h)][law]
-                hm = s["h_min"]
-                lines.append(f"| {'1₁₂' if m == '1_12' else 'P'} | {h:g} | {LAW_LABEL[law]} | "
-                             f"{_share_text(s['left'], s['n'], s['left_ci'])} | "
-                             f"{_share_text(s['crashed'], s['n'], s['crashed_ci'])} | "
-                             f"{_f(hm['p5'])} / {_f(hm['p50'])} / {_f(hm['p95'])} | "
-                             f"{_f(s['pos']['p50'])} | {_f(s['pitch']['p50'])} |")
-    return lines
+    """One row per (M, h_max, law): how often the law left C and crashed, its h_min and errors."""
+    def rows(g):
+        for law in LAWS:
+            s, hm = g[law], g[law]["h_min"]
+            yield (f"{LAW_LABEL[law]} | {_share_text(s['left'], s['n'], s['left_ci'])} | "
+                   f"{_share_text(s['crashed'], s['n'], s['crashed_ci'])} | "
+                   f"{_f(hm['p5'])} / {_f(hm['p50'])} / {_f(hm['p95'])} | "
+                   f"{_f(s['pos']['p50'])} | {_f(s['pitch']['p50'])} |")
+    return _per_cell(grid, "| M | h_max | law | left C: k/n (%, 95 % CI) | crashed: k/n (%, 95 % CI) | h_min p5 / "
+                           "p50 / p95 | ‖r − r_ref‖∞ p50 (m) | ‖θ‖∞ p50 (deg) |", rows)
 
 
 def paired_table(grid: dict) -> list[str]:
-    lines = ["| M | h_max | draws both completed | Δ‖r − r_ref‖∞ (46) − (47), p5 / p50 / p95 (m) "
-             "| Δ‖θ‖∞ p5 / p50 / p95 (deg) | only (46) left C | only (47) left C |",
-             "|---|---|---|---|---|---|---|"]
+    """One row per (M, h_max): the paired differences (46) - (47) on the draws both completed."""
+    def rows(g):
+        p = g["paired"]
+        dp, dt = p["dpos"], p["dpitch"]
+        yield (f"{p['n_both_completed']} | "
+               f"{_f(dp['p5'], '+.3f')} / {_f(dp['p50'], '+.3f')} / {_f(dp['p95'], '+.3f')} | "
+               f"{_f(dt['p5'], '+.2f')} / {_f(dt['p50'], '+.2f')} / {_f(dt['p95'], '+.2f')} | "
+               f"{p['only_46_left']} | {p['only_47_left']} |")
+    return _per_cell(grid, "| M | h_max | draws both completed | Δ‖r − r_ref‖∞ (46) − (47), p5 / p50 / p95 (m) "
+                           "| Δ‖θ‖∞ p5 / p50 / p95 (deg) | only (46) left C | only (47) left C |", rows)
+
+
+def _per_cell(grid: dict, header: str, rows) -> list[str]:
+    """A Markdown table: header, its rule, then for each grid cell (M, h_max) in order the rows
+    rows(grid[(M, h_max)]) yields, each after the cell's "| M | h_max | "."""
+    lines = [header, "|---" * header.count(" | ") + "|---|"]
     for m in SCENARIOS:
         for h in H_MAX:
-            p = grid[(m, h)]["paired"]
-            dp, dt = p["dpos"], p["dpitch"]
-            lines.append(f"| {'1₁₂' if m == '1_12' else 'P'} | {h:g} | {p['n_both_completed']} | "
-                         f"{_f(dp['p5'], '+.3f')} / {_f(dp['p50'], '+.3f')} / {_f(dp['p95'], '+.3f')} | "
-                         f"{_f(dt['p5'], '+.2f')} / {_f(dt['p50'], '+.2f')} / {_f(dt['p95'], '+.2f')} | "
-                         f"{p['only_46_left']} | {p['only_47_left']} |")
+            lines += [f"| {_m_name(m)} | {h:g} | {row}" for row in rows(grid[(m, h)])]
     return lines
 
 

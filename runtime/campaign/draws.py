@@ -21,12 +21,14 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from ..core.schema import InputError
+
 _KEY = re.compile(r"^([A-Za-z_][\w]*(?:\.[A-Za-z_][\w]*)?)((?:\[\d+\])*)$")
 _CALL = re.compile(r"^(uniform|normal)\((.*)\)$")
 
 
-class DrawError(ValueError):
-    """A bad --vary text: the message names it and says what is expected."""
+class DrawError(InputError):
+    """A bad --vary text: ``source`` is "--vary 'TEXT'", ``reason`` says what is expected."""
 
 
 #: The largest magnitude a distribution may reach: the summary squares the drawn values
@@ -64,11 +66,12 @@ class Vary:
 def parse_vary(text: str) -> Vary:
     """'KEY=DIST' -> Vary; raises DrawError naming the text."""
     if "=" not in text:
-        raise DrawError(f"--vary {text!r}: expected KEY=DIST, e.g. cart.mass=uniform(4,9)")
+        raise DrawError(None, source=f"--vary {text!r}", reason="expected KEY=DIST, e.g. cart.mass=uniform(4,9)")
     key_text, dist = (x.strip() for x in text.split("=", 1))
     m = _KEY.match(key_text)
     if not m:
-        raise DrawError(f"--vary {text!r}: {key_text!r} is not a key (section.key, optionally [i] or [i][j])")
+        raise DrawError(None, source=f"--vary {text!r}",
+                        reason=f"{key_text!r} is not a key (section.key, optionally [i] or [i][j])")
     index = tuple(int(i) for i in re.findall(r"\[(\d+)\]", m.group(2)))
     kind, args = _parse_dist(text, dist)
     return Vary(text, m.group(1), index, kind, args)
@@ -82,9 +85,9 @@ def _parse_dist(text, dist):
             if len(args) != 2 or not all(np.isfinite(args)):
                 raise ValueError
             if call.group(1) == "uniform" and not args[0] < args[1]:
-                raise DrawError(f"--vary {text!r}: uniform(a, b) needs a < b")
+                raise DrawError(None, source=f"--vary {text!r}", reason="uniform(a, b) needs a < b")
             if call.group(1) == "normal" and not args[1] >= 0:
-                raise DrawError(f"--vary {text!r}: normal(mu, sigma) needs sigma >= 0")
+                raise DrawError(None, source=f"--vary {text!r}", reason="normal(mu, sigma) needs sigma >= 0")
             reach = (abs(args[0]) + _NORMAL_SIGMAS * args[1] if call.group(1) == "normal"
                      else max(abs(args[0]), abs(args[1])))
             _check_magnitude(text, reach)
@@ -94,19 +97,21 @@ def _parse_dist(text, dist):
                                                        for v in values):
             out = tuple(float(v) for v in values)
             if not all(np.isfinite(out)):
-                raise DrawError(f"--vary {text!r}: the values must be finite")
+                raise DrawError(None, source=f"--vary {text!r}", reason="the values must be finite")
             _check_magnitude(text, max(abs(v) for v in out))
             return "choice", out
     except DrawError:
         raise
     except (ValueError, SyntaxError, TypeError, OverflowError, MemoryError, RecursionError):
         pass
-    raise DrawError(f"--vary {text!r}: DIST must be uniform(a, b), normal(mu, sigma) or [v1, v2, ...]")
+    raise DrawError(None, source=f"--vary {text!r}",
+                    reason="DIST must be uniform(a, b), normal(mu, sigma) or [v1, v2, ...]")
 
 
 def _check_magnitude(text, reach):
     if not reach <= MAX_MAGNITUDE:
-        raise DrawError(f"--vary {text!r}: values reach {reach:.3g}; at most {MAX_MAGNITUDE:g} in magnitude "
+        raise DrawError(None, source=f"--vary {text!r}",
+                        reason=f"values reach {reach:.3g}; at most {MAX_MAGNITUDE:g} in magnitude "
                         "(the summary squares them)")
 
 
@@ -146,5 +151,6 @@ def _set(arr, v, x):
         if arr.ndim == 2 and len(v.index) == 2:
             arr[v.index[::-1]] = x               # an inertia stays symmetric
     except IndexError:
-        raise DrawError(f"--vary {v.text!r}: index {list(v.index)} is outside {v.key} of shape {arr.shape}")
+        raise DrawError(None, source=f"--vary {v.text!r}",
+                        reason=f"index {list(v.index)} is outside {v.key} of shape {arr.shape}")
     return arr

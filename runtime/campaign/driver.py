@@ -28,7 +28,8 @@ from pathlib import Path
 import numpy as np
 
 from .. import params as _params
-from ..sim.scenario import load as load_scenario
+from ..core.schema import InputError
+from ..mission.scenario import load as load_scenario
 from .draws import draw, overrides, parse_vary
 
 METRIC_KEYS = ("pos_err_L2", "pos_err_Linf", "pitch_L2_deg", "pitch_Linf_deg", "e_L2", "e_Linf", "Fx_L2",
@@ -36,8 +37,9 @@ METRIC_KEYS = ("pos_err_L2", "pos_err_Linf", "pitch_L2_deg", "pitch_Linf_deg", "
                "h_first_violation_s", "t_taut_s", "completed", "wall_s")
 
 
-class CampaignError(ValueError):
-    """A campaign that cannot start (bad arguments, a DIR holding another campaign)."""
+class CampaignError(InputError):
+    """A campaign that cannot start (bad arguments, a DIR holding another campaign): ``source`` names
+    the option or file, ``reason`` the problem."""
 
 
 # ------------------------------------------------------------------ one task (runs on a worker)
@@ -45,7 +47,7 @@ class CampaignError(ValueError):
 def fly_draw(scenario_path: str, base_overrides: list, vary_texts: list, seed: int, run: int, laws: list) -> list:
     """The rows of one draw: one dict per law (drawn values, every metric, failure, error)."""
     from ..sim.flight import fly
-    from ..sim.metrics import metrics
+    from ..core.metrics import metrics
 
     varies = [parse_vary(t) for t in vary_texts]
     values, noise_seed = draw(varies, seed, run)
@@ -120,19 +122,23 @@ def same_campaign(out: Path, meta: dict):
     path = out / "campaign.json"
     if not path.exists():
         if out.exists() and (not out.is_dir() or any(out.iterdir())):
-            raise CampaignError(f"--out {out}: exists and holds no campaign (no campaign.json); choose a new "
+            raise CampaignError(None, source=f"--out {out}",
+                                reason=f"exists and holds no campaign (no campaign.json); choose a new "
                                 "directory or pass --force to replace it")
         return None
     try:
         old = json.loads(path.read_text(encoding="utf-8"))
     except (OSError, UnicodeDecodeError, json.JSONDecodeError) as err:
-        raise CampaignError(f"{path}: unreadable ({' '.join(str(err).split())}); pass --force to start "
+        raise CampaignError(None, source=path,
+                            reason=f"unreadable ({' '.join(str(err).split())}); pass --force to start "
                             "the campaign anew") from None
     if not isinstance(old, dict):
-        raise CampaignError(f"{path}: not a campaign (a JSON object expected); pass --force to start anew")
+        raise CampaignError(None, source=path,
+                            reason="not a campaign (a JSON object expected); pass --force to start anew")
     same = {k: old.get(k) for k in meta if k != "n"} == {k: v for k, v in meta.items() if k != "n"}
     if not same:
-        raise CampaignError(f"{out}: holds another campaign ({path}); use a new --out, or --force to replace it")
+        raise CampaignError(None, source=out,
+                            reason=f"holds another campaign ({path}); use a new --out, or --force to replace it")
     return old
 
 
@@ -146,7 +152,7 @@ def client_for(scheduler: str, workers: int | None):
         cluster = LocalCluster(n_workers=n, threads_per_worker=1, processes=True, dashboard_address=None)
         return Client(cluster), cluster
     if not scheduler.startswith("tcp://"):
-        raise CampaignError(f"--scheduler {scheduler!r}: expected 'local' or tcp://HOST:PORT")
+        raise CampaignError(None, source=f"--scheduler {scheduler!r}", reason="expected 'local' or tcp://HOST:PORT")
     return Client(scheduler, timeout="20s"), None
 
 
@@ -170,7 +176,7 @@ def run_campaign(scenario: str, *, n: int, laws: list, vary: list, seed: int, ou
     laws, vary_texts = list(laws), list(vary)
     _check(n, laws, vary_texts, seed, scenario, base_overrides)
     if not str(out).strip():
-        raise CampaignError("--out '': empty path (name a directory)")
+        raise CampaignError(None, source="--out ''", reason="empty path (name a directory)")
     out = Path(out)
     meta = campaign_meta(scenario, n=n, laws=laws, vary=vary_texts, seed=seed, base_overrides=base_overrides)
     try:
@@ -212,17 +218,18 @@ def _remove(out: Path) -> None:
 
 
 def _check(n, laws, vary_texts, seed, scenario, base_overrides):
-    from ..sim.scenario import LAWS
+    from ..core.laws import LAWS
 
     if n < 1:
-        raise CampaignError("--n must be >= 1")
+        raise CampaignError(None, "--n must be >= 1")
     if not laws or any(law not in LAWS for law in laws) or len(set(laws)) != len(laws):
-        raise CampaignError(f"--law: give each of {tuple(LAWS)} at most once, at least one; got {laws}")
+        raise CampaignError(None, source="--law",
+                            reason=f"give each of {tuple(LAWS)} at most once, at least one; got {laws}")
     if seed < 0:
-        raise CampaignError("--seed must be >= 0")
+        raise CampaignError(None, "--seed must be >= 0")
     varies = [parse_vary(t) for t in vary_texts]            # raises DrawError naming a bad text
     if len({v.column for v in varies}) != len(varies):
-        raise CampaignError("--vary: each key at most once")
+        raise CampaignError(None, source="--vary", reason="each key at most once")
     with warnings.catch_warnings():                         # an unknown key fails now, by name; a drawn
         warnings.simplefilter("ignore", _params.ParameterWarning)   # value the loader refuses fails its run only
         base = load_scenario(scenario, list(base_overrides))
@@ -231,17 +238,19 @@ def _check(n, laws, vary_texts, seed, scenario, base_overrides):
             section, _, name = v.key.rpartition(".")
             holder = table.get(section, {}) if section else table
             if name not in holder:
-                raise CampaignError(f"--vary {v.text!r}: {v.key!r} is not a key of {scenario}")
+                raise CampaignError(None, source=f"--vary {v.text!r}", reason=f"{v.key!r} is not a key of {scenario}")
             try:
                 current = np.array(holder[name], dtype=float)
             except (TypeError, ValueError):
-                raise CampaignError(f"--vary {v.text!r}: {v.key!r} is not numeric") from None
+                raise CampaignError(None, source=f"--vary {v.text!r}", reason=f"{v.key!r} is not numeric") from None
             if current.ndim != len(v.index):
-                raise CampaignError(f"--vary {v.text!r}: {v.key!r} has shape {current.shape}; give one entry "
+                raise CampaignError(None, source=f"--vary {v.text!r}",
+                                    reason=f"{v.key!r} has shape {current.shape}; give one entry "
                                     f"with {'[i]' * current.ndim}" if current.ndim else
                                     f"--vary {v.text!r}: {v.key!r} is a number, it takes no index")
             if any(i >= d for i, d in zip(v.index, current.shape)):
-                raise CampaignError(f"--vary {v.text!r}: index {list(v.index)} outside shape {current.shape}")
+                raise CampaignError(None, source=f"--vary {v.text!r}",
+                                    reason=f"index {list(v.index)} outside shape {current.shape}")
             value = float(current[v.index]) if v.index else float(current)
             overrides([v], {v.column: value}, table)
 

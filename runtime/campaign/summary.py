@@ -26,7 +26,7 @@ without error: the share where A's pos_err_Linf < B's, and the draws that one la
 violated and the other did not.
 
 Figures are drawn on ``matplotlib.figure.Figure`` objects (Agg canvas, no pyplot), in
-the report's colours and line styles per law (runtime/sim/report.py).
+the report's colours and line styles per law (runtime/report.py).
 """
 from __future__ import annotations
 
@@ -40,7 +40,10 @@ import numpy as np
 from matplotlib.figure import Figure
 from matplotlib.lines import Line2D
 
-from ..sim.report import DPI, LAW_LABEL, LAW_ORDER, LAW_STYLE
+from ..core.jsonio import fmt as _fmt
+from ..core.jsonio import jsonable
+from ..core.laws import LAW_LABEL, LAW_STYLE, LAWS
+from ..report import DPI
 
 #: The two-sided 95 % normal quantile, Φ⁻¹(0.975).
 Z95 = 1.959963984540054
@@ -166,7 +169,7 @@ def floats(cols: dict, name: str) -> np.ndarray:
 def law_order(cols: dict, meta: dict) -> list[str]:
     """The meta's laws, then any other law of the rows; known laws in the report's order."""
     laws = list(dict.fromkeys(list(meta.get("laws") or []) + list(cols["law"])))
-    rank = {law: i for i, law in enumerate(LAW_ORDER)}
+    rank = {law: i for i, law in enumerate(LAWS)}
     return sorted(laws, key=lambda law: (rank.get(law, len(rank)), laws.index(law)))
 
 
@@ -222,21 +225,6 @@ def paired(cols: dict, a: str, b: str) -> dict:
     }
 
 
-def jsonable(x):
-    """x with numpy scalars as Python ones and NaN/inf as None, recursively."""
-    if isinstance(x, dict):
-        return {str(k): jsonable(v) for k, v in x.items()}
-    if isinstance(x, (list, tuple, np.ndarray)):
-        return [jsonable(v) for v in x]
-    if isinstance(x, (bool, np.bool_)):
-        return bool(x)
-    if isinstance(x, (int, np.integer)):
-        return int(x)
-    if isinstance(x, (float, np.floating)):
-        return float(x) if math.isfinite(x) else None
-    return x
-
-
 def summarize(runs, meta: dict | None = None) -> dict:
     """The campaign's summary (JSON-safe): per-law counts, rates, percentiles; paired comparisons.
 
@@ -257,10 +245,6 @@ def summarize(runs, meta: dict | None = None) -> dict:
 
 
 # ----------------------------------------------------------------------------- Markdown
-
-def _fmt(x, spec: str = ".4g") -> str:
-    return "—" if x is None else format(x, spec)
-
 
 def rate_text(v: dict) -> str:
     """'k/n = x.x % [lo %, hi %]' (Wilson 95 %), or 'k/0' when no run was rated."""

@@ -22,21 +22,16 @@ import time
 import warnings
 
 from .. import params as _params
-from ..exit_codes import ExitCode
-from ..sim.logio import check_out_dir, claim_out_dir
-from ..sim.scenario import load as load_scenario
+from ..core.exit_codes import ExitCode
+from ..core.landing import LANDED_HEIGHT_M, LANDED_TILT_RAD, tilt_rad
+from ..core.logio import check_out_dir, claim_out_dir
+from ..mission.scenario import load as load_scenario
 from .config import load_fly_config
 from .flightlog import FlightRecorder, format_loop_stats, loop_stats
 from .runner import FAILSAFE, Runner
 
 #: Wall time allowed for the links to come up before the mission starts (s).
 STARTUP_S = 10.0
-#: A landing is confirmed when the measured position is within this height of failsafe.ground_z_m (m):
-#: the motors stop there, and the drop that follows (<= sqrt(2 g h) = 2.4 m/s) is one a landing gear
-#: takes (runtime/sitl/app.py judges touchdowns by the same numbers).
-LANDED_HEIGHT_M = 0.3
-#: ... and the body z axis within this angle of the vertical (rad; ``tilt_rad``).
-LANDED_TILT_RAD = math.radians(30.0)
 
 
 def open_links(cfg, on_reject, on_servo_fault=None):
@@ -46,7 +41,7 @@ def open_links(cfg, on_reject, on_servo_fault=None):
     on_servo_fault(servo_id, what, text): each failed servo read or write.
     """
     from .autopilot import MavlinkAutopilot
-    from .mavlink_link import load_signing_key, open_link
+    from ..link.mavlink_link import load_signing_key, open_link
     from .mocap import MocapReceiver
     from .servos import ServoBus
     from .thrust_map import ThrustMap
@@ -179,12 +174,6 @@ def landing_confirmed(runner, now) -> tuple[bool, str]:
     if tilt > math.degrees(LANDED_TILT_RAD):
         return False, f"tilted {tilt:.0f} deg at {height:.2f} m above the ground"
     return True, f"measured {height:.2f} m above the ground, tilt {tilt:.0f} deg"
-
-
-def tilt_rad(euler) -> float:
-    """The angle (rad, 0..pi) between the body z axis and the vertical for euler = [phi, theta, psi]
-    (R = Rz Ry Rx: the body z axis has vertical component cos(phi) cos(theta)); any winding of the angles."""
-    return math.acos(max(-1.0, min(1.0, math.cos(float(euler[0])) * math.cos(float(euler[1])))))
 
 
 def _link_ages(runner):

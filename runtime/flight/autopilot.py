@@ -44,8 +44,8 @@ from typing import Protocol, runtime_checkable
 
 import numpy as np
 
-from .frames import attitude_from_mavlink
-from .mavlink_link import MavlinkLink, mavlink
+from ..link.frames import attitude_from_mavlink
+from ..link.mavlink_link import MavlinkLink, mavlink
 from .thrust_map import ThrustMap
 
 N_MOTORS = 4

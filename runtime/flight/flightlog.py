@@ -2,7 +2,7 @@
 
 ``FlightRecorder(DIR, law=..., scenario_name=..., T_max=...)`` takes one row per
 control cycle (``append(row)``: a dict of the simulator's 65 columns,
-runtime/sim/logio.py ``COLUMNS``, plus the flight's ``extra_columns``, by default
+runtime/core/logio.py ``COLUMNS``, plus the flight's ``extra_columns``, by default
 ``FLIGHT_COLUMNS``) and writes
 
 - ``DIR/flight.arrows``: an Arrow IPC *stream* (the schema, written when the recorder
@@ -48,7 +48,9 @@ from pathlib import Path
 
 import numpy as np
 
-from ..sim import logio
+from ..core import logio
+from ..core.jsonio import jsonable
+from ..core.metrics import metrics
 
 __all__ = ["FLIGHT_COLUMNS", "MODES", "STREAM", "EVENTS", "TALLY_PERIOD_S", "EventTally", "FlightRecorder",
            "recover", "read_stream", "read_events", "loop_stats", "format_loop_stats", "metric_rows"]
@@ -252,7 +254,7 @@ class FlightRecorder:
 
     def event(self, kind: str, **fields) -> None:
         """Append one event line to events.jsonl: kind, t_wall (unix s) and fields (JSON-safe; t: flight s)."""
-        line = json.dumps(logio._jsonable({"kind": kind, "t_wall": time.time(), **fields}), allow_nan=False)
+        line = json.dumps(jsonable({"kind": kind, "t_wall": time.time(), **fields}), allow_nan=False)
         with self._event_lock:
             if self._events.closed:
                 raise ValueError(f"FlightRecorder {self.dir}: closed")
@@ -380,7 +382,7 @@ def _finish(d, completed, failure, summary, wall_s):
                           failure=failure, wall_s=float(wall_s), meta=meta, extra=extra)
     record = {"source": "flight", "stream": {"file": STREAM, "ended": ended, "rows": log.steps},
               "summary": full}
-    logio.write_flight_run(d, log, T_max=header["T_max"], record=record, metric_rows=rows)
+    logio.write_flight_run(d, log, metrics=metrics(log, T_max=header["T_max"], rows=rows), record=record)
     return full
 
 
@@ -477,7 +479,7 @@ def _extra_spec(extra_columns):
 def _header(law, scenario_name, T_max, nominal_period_s, flush_every_s, fsync, meta):
     return {"law": str(law), "scenario": str(scenario_name), "T_max": float(T_max),
             "nominal_period_s": float(nominal_period_s), "flush_every_s": flush_every_s, "fsync": fsync,
-            "start_unix": time.time(), "meta": logio._jsonable(dict(meta or {}))}
+            "start_unix": time.time(), "meta": jsonable(dict(meta or {}))}
 
 
 def _schema(pa, extras, header):

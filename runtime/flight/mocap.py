@@ -14,8 +14,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from .frames import ned_to_ours, rotation_from_quaternion
-from .mavlink_link import MavlinkLink, mavlink
+from ..link.frames import ned_to_ours, rotation_from_quaternion
+from ..link.mavlink_link import MavlinkLink, mavlink
 
 
 @dataclass(frozen=True)

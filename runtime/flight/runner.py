@@ -53,7 +53,6 @@ Nothing here imports sympy or casadi.
 from __future__ import annotations
 
 import math
-import os
 import time
 from dataclasses import dataclass, field
 
@@ -62,7 +61,8 @@ import numpy as np
 import tiltmrac
 from tiltmrac import kernels
 
-from ..sim.plant import SPIN_SIGNS
+from ..core.geometry import SPIN_SIGNS
+from ..core.realtime import raise_priority, restore_scheduling, scheduling
 from .config import ERROR_BITS
 from .flightlog import MODES
 
@@ -84,52 +84,6 @@ LAND_CONFIRM_S = 0.1
 #: A landing whose reference reached the ground this long ago without a measured touch-down
 #: stops the motors and ends unconfirmed (s).
 LAND_TIMEOUT_S = 3.0
-#: SCHED_FIFO priority asked for by the control loop and the SITL vehicle's threads (1..99;
-#: low, so kernel threads still come first).
-RT_PRIORITY = 10
-#: The nice value asked for where SCHED_FIFO is not permitted.
-NICE = -10
-
-
-def scheduling() -> tuple | None:
-    """The calling thread's (policy, priority, nice), for ``restore_scheduling``."""
-    try:
-        return os.sched_getscheduler(0), os.sched_getparam(0).sched_priority, os.getpriority(os.PRIO_PROCESS, 0)
-    except (OSError, AttributeError):
-        return None
-
-
-def restore_scheduling(saved) -> None:
-    """Put the calling thread back to ``saved`` (from ``scheduling``); never raises."""
-    if saved is None:
-        return
-    policy, priority, nice = saved
-    try:
-        os.sched_setscheduler(0, policy, os.sched_param(priority))
-        os.setpriority(os.PRIO_PROCESS, 0, nice)
-    except (OSError, AttributeError):
-        pass
-
-
-def raise_priority(priority: int = RT_PRIORITY) -> str:
-    """Give the calling thread real-time scheduling where the system permits it.
-
-    Tries SCHED_FIFO at ``priority``, else the nice value NICE, else leaves the thread as it
-    is; never raises. Returns what it got: "SCHED_FIFO 10", "nice -10" or "unchanged (why)".
-    Processes started from the thread afterwards inherit it (``restore_scheduling`` undoes it).
-    """
-    try:
-        os.sched_setscheduler(0, os.SCHED_FIFO, os.sched_param(priority))
-        return f"SCHED_FIFO {priority}"
-    except (OSError, AttributeError) as err:
-        why = str(err)
-    try:
-        os.setpriority(os.PRIO_PROCESS, 0, NICE)       # on Linux, 0 is the calling thread
-        return f"nice {NICE}"
-    except (OSError, AttributeError) as err:
-        return f"unchanged ({why}; {err})"
-
-
 @dataclass
 class TiltFeedback:
     """Tilt angles from the servos' round-robin reads and their rates by first differences per servo."""

@@ -59,13 +59,12 @@ import time
 import numpy as np
 from dynamixel_sdk import COMM_RX_CORRUPT, COMM_RX_TIMEOUT, COMM_SUCCESS, GroupSyncWrite, PacketHandler, PortHandler
 
+from ..link.ax12 import ERROR_BITS, RAD_PER_TICK, TICKS_MAX
+
 ADDR_TORQUE_ENABLE = 24
 ADDR_GOAL_POSITION = 30
 ADDR_MOVING_SPEED = 32
 ADDR_PRESENT_POSITION = 36
-TICKS_MAX = 1023
-#: One AX-12A tick (rad): 300 deg over 1024 ticks, 512 at the centre (150 deg).
-RAD_PER_TICK = math.radians(300.0 / 1024.0)
 #: Model numbers (address 0) with the AX-12A's control table: AX-12/12A, AX-18A, AX-12W.
 AX_MODELS = {12: "AX-12A", 18: "AX-18A", 300: "AX-12W"}
 #: The default tilt limit (rad): configs/paper.toml's alpha_max, 60 deg.
@@ -73,9 +72,6 @@ DEFAULT_LIMIT_RAD = math.pi / 3
 #: Pings per servo in ``open()`` before it is declared missing.
 PING_TRIES = 3
 
-#: Protocol 1.0 status error byte, bit -> name (ROBOTIS e-manual).
-ERROR_BITS = {0: "input voltage", 1: "angle limit", 2: "overheating", 3: "range",
-              4: "checksum", 5: "overload", 6: "instruction"}
 
 
 #: What a failed loop call reports to ``on_fault``: a status packet that fails its checks

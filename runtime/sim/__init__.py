@@ -8,6 +8,6 @@
 Nothing in here imports sympy or casadi (tests/test_wall.py).
 """
 from .plant import SPIN_SIGNS, Plant, tilt_matrix
-from .reference import minimum_jerk, paper_mission, waypoint_trajectory
+from ..mission.reference import minimum_jerk, paper_mission, waypoint_trajectory
 
 __all__ = ["Plant", "SPIN_SIGNS", "tilt_matrix", "minimum_jerk", "paper_mission", "waypoint_trajectory"]

@@ -22,35 +22,8 @@ import numpy as np
 from tiltmrac import kernels
 
 from .. import params as _params
-from .logio import FlightLog
-
-#: Rotor centres from A in units of (Lx, Ly, Lz), propellers 1..4 (docs/conventions.md, D-7).
-_CORNERS = np.array([(1, 1, 1), (-1, 1, 1), (-1, -1, 1), (1, -1, 1)], dtype=float)
-
-
-def point_mass_inertia(d):
-    """Inertia (3, 3) of a unit point mass at offset d (3,) m: |d|^2 1 - d d^T."""
-    d = np.asarray(d, dtype=float)
-    return np.dot(d, d) * np.eye(3) - np.outer(d, d)
-
-
-def frame_properties(vehicle: dict):
-    """Split the true vehicle into the Kane model's frame: (m_f kg, r_f (3,) m, I_f (3, 3) kg m^2).
-
-    vehicle: the scenario's [vehicle] section; mass and r_C are the whole vehicle's,
-    inertia is about its centre of mass with the four spinning groups as point masses
-    at the rotor centres. The frame keeps what the point masses do not carry; its
-    central inertia must stay positive definite (the scenario loader checks it).
-    """
-    m, m_p = vehicle["mass"], vehicle["propeller_mass"]
-    rotors = _CORNERS * np.array([vehicle["Lx"], vehicle["Ly"], vehicle["Lz"]])
-    m_f = m - 4.0 * m_p
-    r_C = np.asarray(vehicle["r_C"], dtype=float)
-    r_f = (m * r_C - m_p * rotors.sum(axis=0)) / m_f
-    I_f = np.asarray(vehicle["inertia"], dtype=float) - m_f * point_mass_inertia(r_f - r_C)
-    for r in rotors:
-        I_f = I_f - m_p * point_mass_inertia(r - r_C)
-    return m_f, r_f, I_f
+from ..core.geometry import frame_properties
+from ..core.logio import FlightLog
 
 
 def servo_offsets(servos: dict, seed: int) -> np.ndarray:

@@ -53,8 +53,7 @@ import numpy as np
 
 from tiltmrac import kernels
 
-#: Spin direction of each propeller about its spin axis n_i (docs/conventions.md).
-SPIN_SIGNS = np.array([-1.0, 1.0, -1.0, 1.0])
+from ..core.geometry import SPIN_SIGNS
 
 #: Fixed RK4 step of the plant (s): 1 kHz.
 STEP = 1e-3

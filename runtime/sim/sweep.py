@@ -10,9 +10,9 @@ from __future__ import annotations
 
 import numpy as np
 
+from ..core.metrics import metrics
+from ..mission.scenario import ScenarioError, load
 from .flight import fly
-from .metrics import metrics
-from .scenario import ScenarioError, load
 
 
 def parse_range(text: str) -> np.ndarray:

@@ -33,9 +33,9 @@ import warnings
 import numpy as np
 
 from .. import params as _params
-from ..exit_codes import ExitCode
-from ..flight.app import LANDED_HEIGHT_M, LANDED_TILT_RAD, tilt_rad
-from ..sim.scenario import load as load_scenario
+from ..core.exit_codes import ExitCode
+from ..core.landing import LANDED_HEIGHT_M, LANDED_TILT_RAD, tilt_rad
+from ..mission.scenario import load as load_scenario
 
 DEFAULTS = dict(autopilot="udpout:127.0.0.1:14550", mocap="udpout:127.0.0.1:14551",
                 servo_link="/tmp/tiltmrac-servos")
@@ -124,7 +124,7 @@ def run(scenario_path, *, overrides=(), duration=None, autopilot_url=DEFAULTS["a
         mocap_url=DEFAULTS["mocap"], servo_link=DEFAULTS["servo_link"], truth=None, faults=(),
         signing_key=None, print_fn=print) -> dict:
     """Run the SITL vehicle; returns a summary (periods, failure, faults applied)."""
-    from ..flight.mavlink_link import load_signing_key, open_link
+    from ..link.mavlink_link import load_signing_key, open_link
     from .autopilot import VirtualAutopilot
     from .mocap import VirtualGroundStation
     from .servos import VirtualServoBus

@@ -13,8 +13,8 @@ import math
 
 import numpy as np
 
-from ..flight.frames import attitude_to_mavlink
-from ..flight.mavlink_link import MavlinkLink, mavlink
+from ..link.frames import attitude_to_mavlink
+from ..link.mavlink_link import MavlinkLink, mavlink
 
 HEARTBEAT_PERIOD_S = 1.0
 N_MOTORS = 4

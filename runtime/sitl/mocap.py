@@ -9,8 +9,8 @@ from __future__ import annotations
 
 import numpy as np
 
-from ..flight.frames import attitude_to_mavlink, ours_to_ned, quaternion_from_euler
-from ..flight.mavlink_link import MavlinkLink, mavlink
+from ..link.frames import attitude_to_mavlink, ours_to_ned, quaternion_from_euler
+from ..link.mavlink_link import MavlinkLink, mavlink
 
 _NAN = float("nan")
 

@@ -57,7 +57,7 @@ import tty
 
 import numpy as np
 
-from ..flight.runner import RT_PRIORITY, raise_priority
+from ..core.realtime import RT_PRIORITY, raise_priority
 
 HEADER = b"\xff\xff"
 BROADCAST_ID = 0xFE
@@ -150,7 +150,7 @@ class VirtualServoBus:
         self._wake_r = self._wake_w = None
         self._slave_path = None
         self._link = None
-        self.priority = None       # the answering thread's scheduling (runtime.flight.runner.raise_priority)
+        self.priority = None       # the answering thread's scheduling (runtime.core.realtime.raise_priority)
         self.packets_received = 0  # instruction packets parsed (any id, good or bad checksum)
         self.replies_sent = 0
         self.replies_dropped = 0

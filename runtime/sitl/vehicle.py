@@ -33,11 +33,11 @@ import numpy as np
 from tiltmrac import kernels
 
 from .. import params as _params
-from ..flight.runner import raise_priority
-from ..flight.servos import RAD_PER_TICK, TICKS_MAX
+from ..core.realtime import raise_priority
+from ..link.ax12 import RAD_PER_TICK, TICKS_MAX
 from ..sim.flight import reference_rows, servo_offsets, sim_config
 
-#: The AX-12A's centre tick (its tick size and range are those of the real bus, runtime/flight/servos.py).
+#: The AX-12A's centre tick (its tick size and range are those of the real bus, runtime/link/ax12.py).
 ZERO_TICKS = 512
 #: After this long without a command the virtual autopilot idles the motors (s).
 COMMAND_TIMEOUT_S = 0.5
@@ -50,7 +50,7 @@ MAX_CATCH_UP = 10
 class SitlVehicle:
     """The plant of a scenario stepped in real time; the links are passed in (see ``runtime/sitl``).
 
-    scenario: a Scenario (runtime/sim/scenario.py). autopilot: a VirtualAutopilot;
+    scenario: a Scenario (runtime/mission/scenario.py). autopilot: a VirtualAutopilot;
     ground: a VirtualGroundStation; servos: a VirtualServoBus. rng_seed defaults to the
     scenario's seed. The plant starts as ``tiltmrac simulate`` starts it (hovering at
     ``initial.q``, motors at the weight's share).

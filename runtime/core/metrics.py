@@ -14,8 +14,6 @@ import math
 
 import numpy as np
 
-from .logio import FlightLog
-
 __all__ = ["KEYS", "metrics", "l2_norm", "linf_norm"]
 
 #: metrics.json's keys, in docs/simulation.md's order.
@@ -38,10 +36,10 @@ def linf_norm(magnitude):
     return float(np.max(magnitude))
 
 
-def metrics(log: FlightLog, T_max: float, rows=None) -> dict:
+def metrics(log, T_max: float, rows=None) -> dict:
     """The metrics.json dict of a run: KEYS in order, plain floats, bools and None.
 
-    log: the run. T_max: N, per-propeller thrust limit (the motors'), so that
+    log: the run (a core/logio.py FlightLog: its columns, completed and wall_s). T_max: N, per-propeller thrust limit (the motors'), so that
     thrust_ratio = |T_cmd| / |T_max 1_4| (Fig. 8's share of the available thrust).
     rows: None (every row counts: a simulation) or a bool array (log.steps,) of the
     rows that count (a flight's phase, runtime/flight/flightlog.py ``metric_rows``);

@@ -5,8 +5,9 @@ table in that order (``COLUMNS``), float64 except ``status`` (int32, the TR_*
 bits of cpp/tr_controller.h), and optionally ``extra`` columns after them (a real
 flight's mode, loop period, link ages, ...; metrics and the report ignore them).
 ``write_run`` writes a simulated run's directory, ``write_flight_run`` one without
-a Scenario (a real flight, runtime/flight/flightlog.py); ``read_run`` reads either
-back; the Parquet round trip is exact (bit for bit, NaN included), extras too.
+a Scenario (a real flight, runtime/flight/flightlog.py); both are given the run's
+metrics (runtime/core/metrics.py computes them: writing computes nothing). ``read_run``
+reads either back; the Parquet round trip is exact (bit for bit, NaN included), extras too.
 
 A run directory is never overwritten by accident: ``check_out_dir`` refuses an
 existing non-empty directory (or a file, or the empty path) unless forced, and
@@ -18,7 +19,6 @@ from __future__ import annotations
 
 import contextlib
 import json
-import math
 import os
 import shutil
 import tempfile
@@ -28,14 +28,17 @@ from typing import NamedTuple
 
 import numpy as np
 
+from .jsonio import write_json
+from .schema import InputError
+
 __all__ = ["COLUMNS", "FlightLog", "RunPaths", "RunDirError", "zeros_columns", "write_run", "write_flight_run",
            "read_run", "check_out_dir", "staged_dir", "claim_out_dir"]
 
 
-class RunDirError(ValueError):
+class RunDirError(InputError):
     """A run directory that cannot be written (it holds files) or read (a file missing, empty or corrupt).
 
-    The message names the directory or file and the problem, in one line.
+    ``source`` names the directory or file (or the --out option with it), ``reason`` the problem.
     """
 
 
@@ -150,46 +153,44 @@ class RunPaths(NamedTuple):
     metrics: Path
 
 
-def write_run(out_dir, log: FlightLog, scenario) -> RunPaths:
+def write_run(out_dir, log: FlightLog, scenario, metrics: dict) -> RunPaths:
     """Write DIR/log.parquet, DIR/run.json and DIR/metrics.json; return their paths.
 
     out_dir: created if needed. log: the run. scenario: the Scenario flown (its
     name must be log.scenario; run.json records its effective values flown with
-    log.law, its overrides, seed and file). metrics use motors.T_max, the thrust
-    the motors can give (the "available thrust" of the paper's Fig. 8).
+    log.law, its overrides, seed and file). metrics: the run's metrics.json dict
+    (runtime/core/metrics.py ``metrics`` of log with the scenario's motors.T_max, the
+    thrust the motors can give: the "available thrust" of the paper's Fig. 8).
     """
     if scenario.name != log.scenario:
         raise ValueError(f"write_run: the log is of scenario {log.scenario!r}, not {scenario.name!r}")
     flown = scenario if scenario.law == log.law else scenario.with_law(log.law)
-    return _write_dir(out_dir, log, _run_record(log, flown), scenario.motors["T_max"])
+    return _write_dir(out_dir, log, _run_record(log, flown), metrics)
 
 
-def write_flight_run(out_dir, log: FlightLog, *, T_max: float, record: dict | None = None,
-                     metric_rows=None) -> RunPaths:
+def write_flight_run(out_dir, log: FlightLog, *, metrics: dict, record: dict | None = None) -> RunPaths:
     """Write a run directory without a Scenario (a real flight): the same three files.
 
-    T_max: N, per-propeller thrust limit for the metrics (and the report's Fig. 8,
-    through meta["T_max"], which should say the same). record: JSON-safe keys
-    added to run.json beside scenario, law, steps, completed, failure, wall_s,
-    columns, extra_columns, meta and tiltmrac_version (a clash raises ValueError).
-    metric_rows: the rows the metrics count (metrics.metrics ``rows``; None: all).
+    metrics: the metrics.json dict (runtime/core/metrics.py ``metrics`` of log, with the
+    per-propeller T_max that meta["T_max"] gives the report's Fig. 8, over the rows that
+    count). record: JSON-safe keys added to run.json beside scenario, law, steps,
+    completed, failure, wall_s, columns, extra_columns, meta and tiltmrac_version
+    (a clash raises ValueError).
     """
     base = _base_record(log)
     clash = sorted(set(base) & set(record or {}))
     if clash:
         raise ValueError(f"write_flight_run: record keys {clash} are run.json's own")
-    return _write_dir(out_dir, log, {**base, **(record or {})}, T_max, metric_rows)
+    return _write_dir(out_dir, log, {**base, **(record or {})}, metrics)
 
 
-def _write_dir(out_dir, log, record, T_max, metric_rows=None):
-    from .metrics import metrics           # metrics imports this module
-
+def _write_dir(out_dir, log, record, metrics):
     out = Path(out_dir)
     out.mkdir(parents=True, exist_ok=True)
     paths = RunPaths(out / "log.parquet", out / "run.json", out / "metrics.json")
     _write_parquet(paths.log, log)
-    _write_json(paths.run, record)
-    _write_json(paths.metrics, metrics(log, T_max=T_max, rows=metric_rows))
+    write_json(paths.run, record)
+    write_json(paths.metrics, metrics)
     return paths
 
 
@@ -210,20 +211,22 @@ def read_run(run_dir):
         columns = {name: table.column(name).to_numpy() for name in table.column_names if name in COLUMNS}
         extra = {name: table.column(name).to_numpy() for name in table.column_names if name not in COLUMNS}
     except Exception as err:            # pyarrow: a column it cannot convert
-        raise RunDirError(f"{d / 'log.parquet'}: unreadable column ({_first_line(err)})") from None
+        raise RunDirError(None, source=d / 'log.parquet', reason=f"unreadable column ({_first_line(err)})") from None
     if list(extra) != run.get("extra_columns", list(extra)):
-        raise RunDirError(f"{d}: log.parquet has extra columns {list(extra)}, run.json {run['extra_columns']}")
+        raise RunDirError(None, source=d,
+                          reason=f"log.parquet has extra columns {list(extra)}, run.json {run['extra_columns']}")
     meta = table.schema.metadata or {}
     got = (meta.get(_META_LAW, b"").decode(errors="replace"), meta.get(_META_SCENARIO, b"").decode(errors="replace"))
     if got != (run["law"], run["scenario"]):
-        raise RunDirError(f"{d}: log.parquet is of {got}, run.json of {(run['law'], run['scenario'])}")
+        raise RunDirError(None, source=d,
+                          reason=f"log.parquet is of {got}, run.json of {(run['law'], run['scenario'])}")
     try:
         log = FlightLog(columns=columns, law=run["law"], scenario=run["scenario"], completed=run["completed"],
                         failure=run["failure"], wall_s=run["wall_s"], meta=run.get("meta") or {}, extra=extra)
     except ValueError as err:
-        raise RunDirError(f"{d / 'log.parquet'}: {_first_line(err)}") from None
+        raise RunDirError(None, source=d / 'log.parquet', reason=_first_line(err)) from None
     if log.steps != run["steps"]:
-        raise RunDirError(f"{d}: log.parquet has {log.steps} rows, run.json says {run['steps']}")
+        raise RunDirError(None, source=d, reason=f"log.parquet has {log.steps} rows, run.json says {run['steps']}")
     return log, metrics
 
 
@@ -235,18 +238,20 @@ _RUN_KEYS = {"scenario": (str,), "law": (str,), "steps": (int,), "completed": (b
 def _check_run_record(path, run):
     for key, types in _RUN_KEYS.items():
         if key not in run:
-            raise RunDirError(f"{path}: missing key {key!r}")
+            raise RunDirError(None, source=path, reason=f"missing key {key!r}")
         value = run[key]
         if not isinstance(value, types) or (isinstance(value, bool) and bool not in types):
             names = " or ".join("null" if t is type(None) else t.__name__ for t in types)
-            raise RunDirError(f"{path}: {key!r} must be {names}, got {value!r:.60}")
+            raise RunDirError(None, source=path, reason=f"{key!r} must be {names}, got {value!r:.60}")
     if run["steps"] < 0:
-        raise RunDirError(f"{path}: 'steps' must be >= 0, got {run['steps']}")
+        raise RunDirError(None, source=path, reason=f"'steps' must be >= 0, got {run['steps']}")
     if run["completed"] and run["failure"] is not None:
-        raise RunDirError(f"{path}: 'failure' must be null in a completed run, got {run['failure']!r:.60}")
+        raise RunDirError(None, source=path,
+                          reason=f"'failure' must be null in a completed run, got {run['failure']!r:.60}")
     for key, kind in (("meta", dict), ("extra_columns", list)):
         if key in run and not isinstance(run[key], kind):
-            raise RunDirError(f"{path}: {key!r} must be a JSON {'object' if kind is dict else 'array'}")
+            raise RunDirError(None, source=path,
+                              reason=f"{key!r} must be a JSON {'object' if kind is dict else 'array'}")
 
 
 def _read_parquet(path):
@@ -258,7 +263,7 @@ def _read_parquet(path):
     try:
         return pq.read_table(path)
     except (pa.ArrowException, OSError, ValueError) as err:
-        raise RunDirError(f"{path}: not a readable Parquet file ({_first_line(err)})") from None
+        raise RunDirError(None, source=path, reason=f"not a readable Parquet file ({_first_line(err)})") from None
 
 
 def _read_json_object(path):
@@ -268,17 +273,17 @@ def _read_json_object(path):
     except FileNotFoundError:
         raise _missing(path) from None
     except UnicodeDecodeError:
-        raise RunDirError(f"{path}: not UTF-8 text (a JSON file was expected)") from None
+        raise RunDirError(None, source=path, reason="not UTF-8 text (a JSON file was expected)") from None
     except OSError as err:
-        raise RunDirError(f"{path}: cannot read ({err.strerror or err})") from None
+        raise RunDirError(None, source=path, reason=f"cannot read ({err.strerror or err})") from None
     if not text.strip():
-        raise RunDirError(f"{path}: empty (a JSON object was expected)")
+        raise RunDirError(None, source=path, reason="empty (a JSON object was expected)")
     try:
         obj = json.loads(text)
     except (json.JSONDecodeError, RecursionError) as err:
-        raise RunDirError(f"{path}: not valid JSON ({_first_line(err)})") from None
+        raise RunDirError(None, source=path, reason=f"not valid JSON ({_first_line(err)})") from None
     if not isinstance(obj, dict):
-        raise RunDirError(f"{path}: must hold a JSON object, got {type(obj).__name__}")
+        raise RunDirError(None, source=path, reason=f"must hold a JSON object, got {type(obj).__name__}")
     return obj
 
 
@@ -303,13 +308,15 @@ def check_out_dir(out, *, force: bool = False, what: str = "--out") -> Path:
     """
     text = os.fspath(out)
     if not str(text).strip():
-        raise RunDirError(f"{what} '': empty path (name a directory; '.' would write into the current one)")
+        raise RunDirError(None, source=f"{what} ''",
+                          reason="empty path (name a directory; '.' would write into the current one)")
     path = Path(text)
     if path.exists() or path.is_symlink():
         if not path.is_dir():
-            raise RunDirError(f"{what} {path}: exists and is not a directory")
+            raise RunDirError(None, source=f"{what} {path}", reason="exists and is not a directory")
         if not force and any(path.iterdir()):
-            raise RunDirError(f"{what} {path}: exists and is not empty; choose a new directory or pass --force "
+            raise RunDirError(None, source=f"{what} {path}",
+                              reason=f"exists and is not empty; choose a new directory or pass --force "
                               "to replace it")
     return path
 
@@ -414,22 +421,3 @@ def _version():
         return None
 
 
-def _write_json(path, obj):
-    Path(path).write_text(json.dumps(_jsonable(obj), indent=2, allow_nan=False) + "\n")
-
-
-def _jsonable(x):
-    """Plain JSON values: NumPy scalars and arrays to Python, non-finite floats to None."""
-    if isinstance(x, dict):
-        return {str(k): _jsonable(v) for k, v in x.items()}
-    if isinstance(x, (list, tuple)):
-        return [_jsonable(v) for v in x]
-    if isinstance(x, np.ndarray):
-        return _jsonable(x.tolist())
-    if isinstance(x, np.generic):
-        x = x.item()
-    if isinstance(x, float) and not math.isfinite(x):
-        return None
-    if isinstance(x, Path):
-        return os.fspath(x)
-    return x

@@ -23,25 +23,23 @@ the key's name says (``_deg``) or radians.
 from __future__ import annotations
 
 import dataclasses
-import difflib
 import math
-import numbers
 import os
-import re
-import tomllib
 import warnings
 from dataclasses import dataclass
 
 import numpy as np
 
 from .. import params as _params
+from ..core.geometry import frame_properties
+from ..core.laws import LAWS
+from ..core.schema import (InputError, Rule, apply_set, check_keys, numeric_array, parse_set, read_number, read_toml,
+                           read_value)
+from ..core.schema import nonnegative as _nonneg
+from ..core.schema import positive as _pos
 from .reference import waypoint_profile, waypoint_trajectory
 
-__all__ = ["LAWS", "SCHEMA", "ScenarioError", "Scenario", "load", "from_dict", "parse_override", "frame_inertia"]
-
-#: Scenario law name -> (tr_params law, tr_params alloc or None for controller.alloc).
-LAWS = {"crmrac": ("mrac", None), "emod": ("emod", None), "pd": ("none", None),
-        "locked": ("mrac", "locked")}
+__all__ = ["LAWS", "SCHEMA", "ScenarioError", "Scenario", "load", "from_dict", "parse_override"]
 
 _SYM_RTOL = 1e-12        # symmetry of the inertia, relative to its largest entry
 _TRIANGLE_RTOL = 1e-9    # a flat plate meets the triangle inequality with equality
@@ -49,67 +47,40 @@ _MULTIPLE_RTOL = 1e-9    # plant.rate_hz / controller.rate_hz must be an integer
 _RK4_STEP_BOUND = 2.0    # h |lambda| <= 2: inside RK4's stability region (2.78 real, 2.83 imaginary)
 
 
-class ScenarioError(ValueError):
+class ScenarioError(InputError):
     """An invalid scenario: ``key`` (dotted, e.g. 'rope.length', or None), ``reason``, ``source``."""
-
-    def __init__(self, key, reason, source=None):
-        self.key, self.reason, self.source = key, reason, source
-        where = f"{source}: " if source else ""
-        what = f"'{key}': " if key else ""
-        super().__init__(f"{where}{what}{reason}")
 
 
 # ------------------------------------------------------------------ schema
 
-@dataclass(frozen=True)
-class _Rule:
-    """How one key is read: kind, shape (vectors), bounds (lo/hi, inclusive or not), choices."""
-    kind: str                       # "float" | "int" | "str" | "vec" | "mat3" | "waypoints"
-    n: int = 0                      # vector length
-    lo: float | None = None
-    lo_incl: bool = False
-    hi: float | None = None
-    hi_incl: bool = True
-    choices: tuple = ()
-    unit: str = ""
-
-
-def _pos(unit):
-    return _Rule("float", lo=0.0, unit=unit)
-
-
-def _nonneg(unit):
-    return _Rule("float", lo=0.0, lo_incl=True, unit=unit)
-
-
 def _vec(n, unit, lo=None, lo_incl=True):
-    return _Rule("vec", n=n, lo=lo, lo_incl=lo_incl, unit=unit)
+    return Rule("vec", n=n, lo=lo, lo_incl=lo_incl, unit=unit)
 
 
 #: Every key of a scenario file; "" holds the top-level keys. [controller] holds
 #: rate_hz and law plus every tr_params field except dt and law (``_CONTROLLER_PARAMS``).
 SCHEMA = {
-    "": {"name": _Rule("str"), "duration_s": _pos("s"), "seed": _Rule("int", lo=0, lo_incl=True)},
-    "vehicle": {"mass": _pos("kg"), "r_C": _vec(3, "m"), "inertia": _Rule("mat3", unit="kg m^2"),
+    "": {"name": Rule("str"), "duration_s": _pos("s"), "seed": Rule("int", lo=0, lo_incl=True)},
+    "vehicle": {"mass": _pos("kg"), "r_C": _vec(3, "m"), "inertia": Rule("mat3", unit="kg m^2"),
                 "propeller_mass": _pos("kg"), "propeller_inertia": _vec(3, "kg m^2", lo=0.0),
                 "Lx": _pos("m"), "Ly": _pos("m"), "Lz": _nonneg("m"), "k": _pos("N s^2"),
                 "kT": _pos("m")},
     "motors": {"T_max": _pos("N"), "time_constant_s": _pos("s"),
-               "pwm_map": _Rule("str", choices=("quadratic", "ideal")),
-               "hover_fraction": _Rule("float", lo=0.0, hi=1.0, hi_incl=False)},
+               "pwm_map": Rule("str", choices=("quadratic", "ideal")),
+               "hover_fraction": Rule("float", lo=0.0, hi=1.0, hi_incl=False)},
     "servos": {"rate_limit_deg_s": _pos("deg/s"), "bandwidth_hz": _pos("Hz"),
                "accuracy_deg": _nonneg("deg"), "resolution_deg": _nonneg("deg"),
-               "limit_deg": _Rule("float", lo=0.0, hi=180.0, unit="deg")},
+               "limit_deg": Rule("float", lo=0.0, hi=180.0, unit="deg")},
     "rope": {"length": _pos("m"), "stiffness": _pos("N/m"), "damping": _nonneg("N s/m"),
              "attach_body": _vec(3, "m")},
     "cart": {"mass": _pos("kg"), "position": _vec(2, "m"), "hitch_height": _nonneg("m"),
-             "rolling_resistance": _Rule("float", lo=0.0, lo_incl=True, hi=1.0)},
+             "rolling_resistance": Rule("float", lo=0.0, lo_incl=True, hi=1.0)},
     "sensors": {"mocap_rate_hz": _pos("Hz"), "position_noise_m": _nonneg("m"), "delay_s": _nonneg("s"),
                 "attitude_noise_deg": _nonneg("deg"), "rate_noise_deg_s": _nonneg("deg/s")},
-    "plant": {"rate_hz": _Rule("float", lo=1000.0, lo_incl=True, unit="Hz")},
+    "plant": {"rate_hz": Rule("float", lo=1000.0, lo_incl=True, unit="Hz")},
     "initial": {"q": _vec(6, "m, rad"), "qdot": _vec(6, "m/s, rad/s")},
-    "reference": {"waypoints": _Rule("waypoints")},
-    "controller": {"rate_hz": _pos("Hz"), "law": _Rule("str", choices=tuple(LAWS))},
+    "reference": {"waypoints": Rule("waypoints")},
+    "controller": {"rate_hz": _pos("Hz"), "law": Rule("str", choices=tuple(LAWS))},
 }
 
 #: tr_params fields a scenario's [controller] carries (dt comes from rate_hz, law from law).
@@ -196,7 +167,7 @@ class Scenario:
         """The reference at times t (s): the fields of tr_ref (cpp/tr_controller.h).
 
         t: scalar or (N,). Minimum-jerk segments through the waypoints
-        (runtime/sim/reference.py). Returns r, r_dot, r_ddot ((N, 3), m, m/s,
+        (runtime/mission/reference.py). Returns r, r_dot, r_ddot ((N, 3), m, m/s,
         m/s^2, inertial) and theta, theta_dot, theta_ddot, psi, psi_dot, psi_ddot
         ((N,), rad, rad/s, rad/s^2); (3,) and floats for a scalar t.
         """
@@ -239,7 +210,7 @@ def load(path, overrides=()) -> Scenario:
     dotted = {}
     for text in overrides:
         section, key, value = parse_override(text)
-        _apply(raw, section, key, value, f"--set {text}")
+        apply_set(raw, section, key, value, f"--set {text}", ScenarioError)
         dotted[f"{section}.{key}" if section else key] = text
     try:
         return from_dict(raw, path=source, overrides=overrides)
@@ -249,25 +220,6 @@ def load(path, overrides=()) -> Scenario:
         if text is None:
             raise
         raise ScenarioError(err.key, err.reason, f"{source} (--set {text})") from None
-
-
-def read_toml(source, error):
-    """The TOML table of the file at source; error(None, reason, source) for text that is not TOML.
-
-    Binary garbage, text that is not UTF-8 and TOML syntax errors are all answered
-    with one reason naming the file (tomllib would raise UnicodeDecodeError for
-    the first two). OSError (a missing file, a directory) propagates.
-    """
-    with open(source, "rb") as f:
-        data = f.read()
-    try:
-        return tomllib.loads(data.decode("utf-8"))
-    except UnicodeDecodeError as err:
-        raise error(None, f"not a TOML file: byte {err.start} is not UTF-8 text", source) from None
-    except tomllib.TOMLDecodeError as err:
-        raise error(None, f"not valid TOML: {err}", source) from None
-    except RecursionError:
-        raise error(None, "not valid TOML: nested too deeply", source) from None
 
 
 #: The top-level key naming the scenario a file starts from (``load``).
@@ -307,26 +259,7 @@ def parse_override(text: str):
     Raises ScenarioError (source: the --set text) on a malformed text or an
     unknown section or key.
     """
-    source = f"--set {text}"
-    if not isinstance(text, str) or "=" not in text:
-        raise ScenarioError(None, "expected section.key=value (or key=value for a top-level key)", source)
-    dotted, value_text = (s.strip() for s in text.split("=", 1))
-    parts = dotted.split(".")
-    if len(parts) == 1:
-        section, key = "", parts[0]
-    elif len(parts) == 2:
-        section, key = parts
-    else:
-        raise ScenarioError(dotted, "expected section.key (one dot): a whole value is replaced, e.g. "
-                                    "--set vehicle.inertia={diag=[0.02,0.04,0.05]}", source)
-    if section and section not in SCHEMA:
-        raise ScenarioError(dotted, _unknown(section, _SECTIONS, "sections"), source)
-    if key not in _known_keys(section):
-        if not section and key in _SECTIONS:
-            raise ScenarioError(dotted, f"[{key}] is a section: override one of its keys, "
-                                        f"e.g. {key}.{_known_keys(key)[0]}=...", source)
-        raise ScenarioError(dotted, _unknown_key(section, key), source)
-    return section, key, _toml_value(value_text, dotted, source)
+    return parse_set(text, _known_keys, _SECTIONS, ScenarioError)
 
 
 def from_dict(raw: dict, *, path=None, overrides=()) -> Scenario:
@@ -339,7 +272,8 @@ def from_dict(raw: dict, *, path=None, overrides=()) -> Scenario:
     src = path
     if not isinstance(raw, dict):
         raise ScenarioError(None, f"a scenario must be a table, got {type(raw).__name__}", src)
-    _check_keys(raw, src)
+    check_keys(raw, _SECTIONS, _known_keys, src, ScenarioError,
+               optional=lambda section: _CONTROLLER_OPTIONAL if section == "controller" else ())
     top = {k: _read(k, raw[k], SCHEMA[""][k], src) for k in SCHEMA[""]}
     if not top["name"]:
         raise ScenarioError("name", "must be a non-empty string", src)
@@ -359,126 +293,15 @@ def from_dict(raw: dict, *, path=None, overrides=()) -> Scenario:
                     initial=sec["initial"], waypoints=sec["reference"], controller=sec["controller"])
 
 
-# ------------------------------------------------------------------ keys and overrides
-
-def _check_keys(raw, src):
-    """Unknown keys first (a typo explains a missing key), then missing ones."""
-    for key, value in raw.items():
-        if key in _SECTIONS:
-            if not isinstance(value, dict):
-                raise ScenarioError(key, f"must be a table [{key}], got {type(value).__name__}", src)
-            for sub in value:
-                if sub not in _known_keys(key):
-                    raise ScenarioError(f"{key}.{sub}", _unknown_key(key, sub), src)
-        elif key not in SCHEMA[""]:
-            raise ScenarioError(key, _unknown_key("", key), src)
-    for section in ("",) + _SECTIONS:
-        table = raw if not section else raw.get(section)
-        if table is None:
-            raise ScenarioError(section, f"missing section [{section}] (keys: "
-                                         f"{', '.join(_known_keys(section))})", src)
-        optional = _CONTROLLER_OPTIONAL if section == "controller" else ()
-        missing = [k for k in _known_keys(section) if k not in table and k not in optional]
-        if missing:
-            dotted = [f"{section}.{k}" if section else k for k in missing]
-            raise ScenarioError(dotted[0], "missing (every key of the schema is required; missing: "
-                                           f"{', '.join(dotted)})", src)
-
-
-def _unknown_key(section, key):
-    known = _known_keys(section)
-    where = f"[{section}]" if section else "the top level"
-    return _unknown(key, known, f"keys of {where}")
-
-
-def _unknown(word, known, what):
-    lower = {k.lower(): k for k in known}
-    hit = difflib.get_close_matches(str(word).lower(), list(lower), n=1, cutoff=0.6)
-    hint = f"did you mean '{lower[hit[0]]}'? " if hit else ""
-    extra = f", [{'], ['.join(_SECTIONS)}]" if what == "keys of the top level" else ""
-    return f"unknown key; {hint}known {what}: {', '.join(known)}{extra}"
-
-
-_BARE_WORD = re.compile(r"[A-Za-z_][A-Za-z0-9_\-]*\Z")
-
-
-def _toml_value(text, dotted, source):
-    try:
-        return tomllib.loads("v = " + text)["v"]
-    except tomllib.TOMLDecodeError as err:
-        # a shell eats the quotes of --set controller.law="emod": accept the bare word
-        if _BARE_WORD.match(text) and text not in ("true", "false", "inf", "nan"):
-            return text
-        raise ScenarioError(dotted, f"the value {text!r} is not a TOML value ({err})", source) from None
-
-
-def _apply(raw, section, key, value, source):
-    table = raw if not section else raw.setdefault(section, {})
-    if not isinstance(table, dict):
-        raise ScenarioError(section, f"must be a table [{section}], got {type(table).__name__}", source)
-    table[key] = value
-
-
 # ------------------------------------------------------------------ values
 
 def _read(key, value, rule, src):
-    """Convert one value by its rule: float, int, str, (n,) float64, (3, 3) float64, waypoints."""
-    if rule.kind == "float":
-        return _bounded(key, _number(key, value, src), rule, src)
-    if rule.kind == "int":
-        if not isinstance(value, numbers.Integral) or isinstance(value, bool):
-            raise ScenarioError(key, f"must be an integer, got {value!r}", src)
-        return int(_bounded(key, int(value), rule, src))
-    if rule.kind == "str":
-        if not isinstance(value, str):
-            raise ScenarioError(key, f"must be a string, got {value!r}", src)
-        if rule.choices and value not in rule.choices:
-            raise ScenarioError(key, f"must be one of {', '.join(rule.choices)}; got {value!r}", src)
-        return value
-    if rule.kind == "vec":
-        a = _numeric_array(key, value, src)
-        if a.shape != (rule.n,):
-            raise ScenarioError(key, f"must be an array of {rule.n} numbers ({rule.unit}), got shape {a.shape}", src)
-        for i, x in enumerate(a):
-            _bounded(f"{key}[{i}]", float(x), rule, src)
-        return a
+    """Convert one value by its rule: the toolkit's kinds, (3, 3) float64, waypoints."""
     if rule.kind == "mat3":
         return _matrix3(key, value, src)
-    return _waypoints(key, value, src)
-
-
-def _number(key, value, src):
-    if isinstance(value, bool) or not isinstance(value, numbers.Real):
-        raise ScenarioError(key, f"must be a number, got {value!r}", src)
-    v = float(value)
-    if not math.isfinite(v):
-        raise ScenarioError(key, f"must be finite, got {v}", src)
-    return v
-
-
-def _bounded(key, v, rule, src):
-    if rule.lo is not None and not (v >= rule.lo if rule.lo_incl else v > rule.lo):
-        raise ScenarioError(key, f"must be {'>=' if rule.lo_incl else '>'} {rule.lo:g}, got {v!r}", src)
-    if rule.hi is not None and not (v <= rule.hi if rule.hi_incl else v < rule.hi):
-        raise ScenarioError(key, f"must be {'<=' if rule.hi_incl else '<'} {rule.hi:g}, got {v!r}", src)
-    return v
-
-
-def _numeric_array(key, value, src):
-    """A float64 array from nested lists of numbers (no booleans, strings, ragged rows), finite."""
-    def bad(x):
-        if isinstance(x, list):
-            return any(bad(y) for y in x)
-        return isinstance(x, bool) or not isinstance(x, numbers.Real)
-    if not isinstance(value, list) or bad(value):
-        raise ScenarioError(key, f"must be an array of numbers, got {value!r:.80}", src)
-    try:
-        a = np.array(value, dtype=np.float64)
-    except ValueError:
-        raise ScenarioError(key, "must be a rectangular array (ragged rows?)", src) from None
-    if not np.all(np.isfinite(a)):
-        raise ScenarioError(key, f"must be finite, got {a.tolist()}", src)
-    return a
+    if rule.kind == "waypoints":
+        return _waypoints(key, value, src)
+    return read_value(key, value, rule, src, ScenarioError)
 
 
 def _matrix3(key, value, src):
@@ -487,11 +310,11 @@ def _matrix3(key, value, src):
         if set(value) != {"diag"}:
             raise ScenarioError(key, f"must be a list of 3 rows or {{ diag = [...] }}, got a table with "
                                      f"keys {sorted(value)}", src)
-        d = _numeric_array(key, value["diag"], src)
+        d = numeric_array(key, value["diag"], src, ScenarioError)
         if d.shape != (3,):
             raise ScenarioError(key, f"diag must have 3 entries, got shape {d.shape}", src)
         return np.diag(d)
-    a = _numeric_array(key, value, src)
+    a = numeric_array(key, value, src, ScenarioError)
     if a.shape != (3, 3):
         raise ScenarioError(key, f"must be a 3x3 matrix (a list of 3 rows) or {{ diag = [...] }}, got "
                                  f"shape {a.shape}", src)
@@ -511,10 +334,10 @@ def _waypoints(key, value, src):
             extra, missing = sorted(set(w) - set(_WAYPOINT_KEYS)), sorted(set(_WAYPOINT_KEYS) - set(w))
             raise ScenarioError(here, f"must have exactly the keys t, r, theta, psi (unknown: {extra}, "
                                       f"missing: {missing})", src)
-        rows["t"].append(_number(f"{here}.t", w["t"], src))
+        rows["t"].append(read_number(f"{here}.t", w["t"], src, ScenarioError))
         rows["r"].append(_read(f"{here}.r", w["r"], _vec(3, "m"), src))
-        rows["theta"].append(_number(f"{here}.theta", w["theta"], src))
-        rows["psi"].append(_number(f"{here}.psi", w["psi"], src))
+        rows["theta"].append(read_number(f"{here}.theta", w["theta"], src, ScenarioError))
+        rows["psi"].append(read_number(f"{here}.psi", w["psi"], src, ScenarioError))
     t = np.array(rows["t"])
     if t[0] != 0.0:
         raise ScenarioError(f"{key}[0].t", f"the first waypoint must be at t = 0, got {t[0]!r}", src)
@@ -544,10 +367,9 @@ def _check_law(law, src):
 def _controller_raw(section, law):
     """The tr_params input dict of a [controller] section flown with scenario law ``law``."""
     raw = {k: v for k, v in section.items() if k not in ("rate_hz", "law")}
-    tr_law, alloc = LAWS[law]
-    raw["law"] = tr_law
-    if alloc is not None:
-        raw["alloc"] = alloc
+    raw["law"] = LAWS[law].tr_law
+    if LAWS[law].alloc is not None:
+        raw["alloc"] = LAWS[law].alloc
     raw["dt"] = 1.0 / section["rate_hz"]
     return raw
 
@@ -612,31 +434,11 @@ def _check_vehicle(v, src):
     if not _triangle(lam):
         raise ScenarioError("vehicle.inertia", f"principal moments {np.round(lam, 6).tolist()} violate the "
                                                "triangle inequality: no rigid body has them", src)
-    lam_f = np.linalg.eigvalsh(frame_inertia(v))
+    lam_f = np.linalg.eigvalsh(frame_properties(v)[2])
     if not lam_f[0] > 0:
         raise ScenarioError("vehicle.inertia", f"too small for the four spinning groups of "
                                                f"propeller_mass {mp:g} kg at (+-Lx, +-Ly, Lz): the frame "
                                                f"left has principal moments {np.round(lam_f, 6).tolist()}", src)
-
-
-def frame_inertia(vehicle) -> np.ndarray:
-    """(3, 3) kg m^2: the frame's central inertia, the vehicle's less its four spinning groups.
-
-    vehicle: a Scenario.vehicle dict. The spinning groups are point masses
-    propeller_mass at r_i = (+-Lx, +-Ly, Lz) (docs/conventions.md); the frame's
-    mass m - 4 m_p sits at r_f = (m r_C - m_p sum r_i) / (m - 4 m_p). Parallel axes:
-    I_C = I_f + m_f S(r_f - r_C) + m_p sum S(r_i - r_C), S(d) = |d|^2 1 - d d^T.
-    """
-    m, mp, rC = vehicle["mass"], vehicle["propeller_mass"], vehicle["r_C"]
-    Lx, Ly, Lz = vehicle["Lx"], vehicle["Ly"], vehicle["Lz"]
-    corners = np.array([[Lx, Ly, Lz], [-Lx, Ly, Lz], [-Lx, -Ly, Lz], [Lx, -Ly, Lz]])
-    mf = m - 4 * mp
-    rf = (m * rC - mp * corners.sum(axis=0)) / mf
-
-    def S(d):
-        return float(d @ d) * np.eye(3) - np.outer(d, d)
-
-    return vehicle["inertia"] - mf * S(rf - rC) - mp * sum(S(r - rC) for r in corners)
 
 
 def _triangle(lam):

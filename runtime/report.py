@@ -31,47 +31,39 @@ from matplotlib.figure import Figure
 from matplotlib.lines import Line2D
 from matplotlib.patches import Patch
 
-from .reference import PAPER_DURATION
+from .core.jsonio import fmt as _fmt
+from .core.laws import LAW_LABEL, LAW_STYLE, LAWS
+from .core.logio import RunDirError, read_run
+from .core.metrics import metrics as run_metrics
+from .mission.reference import PAPER_DURATION
 
-#: Laws in the order they are drawn and tabulated.
-LAW_ORDER = ("crmrac", "emod", "pd", "locked")
+#: Laws in the order they are drawn and tabulated (the law registry's order).
+LAW_ORDER = tuple(LAWS)
 
-#: Legend names: the law and the paper's equation it flies.
-LAW_LABEL = {
-    "crmrac": "crmrac (46)",
-    "emod": "emod (47)",
-    "pd": "pd (no adaptation)",
-    "locked": "locked (alpha = 0)",
-}
-
-#: One colour and line style per law, the same on every figure. The reference is
-#: black dashed, so no law uses plain black or "--".
-LAW_STYLE = {
-    "crmrac": {"color": "tab:blue", "linestyle": "-"},
-    "emod": {"color": "tab:red", "linestyle": "-."},
-    "pd": {"color": "tab:green", "linestyle": (0, (5, 1))},
-    "locked": {"color": "tab:purple", "linestyle": (0, (1, 1))},
-}
+#: The reference's style: black dashed, which no law's style (core/laws.py) uses.
 REF_STYLE = {"color": "black", "linestyle": (0, (4, 3)), "linewidth": 1.2}
 
 #: Table I of the paper ("Comparison of the performances of the proposed adaptive
-#: law (46) and e-modification of MRAC law (47)"), transcribed exactly as printed:
-#: metrics key -> (row label, paper's unit, Eq. (46), Eq. (47), Difference in %).
-#: The digits are kept as strings so that "0.511" and "168.00" stay as printed.
-PAPER_TABLE_I = {
-    "pos_err_L2": ("‖r_A(t) − r_ref(t)‖ L2", "m", "2.75", "3.46", "26.07"),
-    "pos_err_Linf": ("‖r_A(t) − r_ref(t)‖ L∞", "m", "0.36", "0.56", "54.30"),
-    "pitch_L2_deg": ("‖θ(t)‖ L2", "°", "15.89", "28.48", "82.73"),
-    "pitch_Linf_deg": ("‖θ(t)‖ L∞", "°", "6.58", "9.49", "44.27"),
-    "e_L2": ("‖e(t)‖ L2", "", "0.32", "0.511", "59.67"),
-    "e_Linf": ("‖e(t)‖ L∞", "", "0.12", "0.49", "299.18"),
-    "Fx_L2": ("‖F_X(t)‖ L2", "N", "55.30", "49.50", "-10.48"),
-    "Fx_Linf": ("‖F_X(t)‖ L∞", "N", "10.76", "10.65", "-1.02"),
-    "Fz_L2": ("‖F_Z(t)‖ L2", "N", "168.00", "178.80", "5.93"),
-    "Fz_Linf": ("‖F_Z(t)‖ L∞", "N", "16.15", "16.94", "4.90"),
-    "thrust_ratio_L2": ("‖T*(t)‖ L2 / ‖T_max‖ L2", "", "0.76", "0.79", "3.93"),
-    "thrust_ratio_Linf": ("‖T*(t)‖ L∞ / T_max", "", "0.92", "0.96", "4.45"),
-}
+#: law (46) and e-modification of MRAC law (47)"), transcribed exactly as printed, one row a
+#: line: metrics key | row label | paper's unit | Eq. (46) | Eq. (47) | Difference in %.
+#: The digits stay strings so that "0.511" and "168.00" stay as printed.
+_TABLE_I_AS_PRINTED = """
+pos_err_L2        | ‖r_A(t) − r_ref(t)‖ L2  | m | 2.75   | 3.46   | 26.07
+pos_err_Linf      | ‖r_A(t) − r_ref(t)‖ L∞  | m | 0.36   | 0.56   | 54.30
+pitch_L2_deg      | ‖θ(t)‖ L2               | ° | 15.89  | 28.48  | 82.73
+pitch_Linf_deg    | ‖θ(t)‖ L∞               | ° | 6.58   | 9.49   | 44.27
+e_L2              | ‖e(t)‖ L2               |   | 0.32   | 0.511  | 59.67
+e_Linf            | ‖e(t)‖ L∞               |   | 0.12   | 0.49   | 299.18
+Fx_L2             | ‖F_X(t)‖ L2             | N | 55.30  | 49.50  | -10.48
+Fx_Linf           | ‖F_X(t)‖ L∞             | N | 10.76  | 10.65  | -1.02
+Fz_L2             | ‖F_Z(t)‖ L2             | N | 168.00 | 178.80 | 5.93
+Fz_Linf           | ‖F_Z(t)‖ L∞             | N | 16.15  | 16.94  | 4.90
+thrust_ratio_L2   | ‖T*(t)‖ L2 / ‖T_max‖ L2 |   | 0.76   | 0.79   | 3.93
+thrust_ratio_Linf | ‖T*(t)‖ L∞ / T_max      |   | 0.92   | 0.96   | 4.45
+"""
+#: metrics key -> (row label, paper's unit, Eq. (46), Eq. (47), Difference in %), Table I's rows in order.
+PAPER_TABLE_I = {key: tuple(rest) for key, *rest in
+                 ([cell.strip() for cell in line.split("|")] for line in _TABLE_I_AS_PRINTED.strip().splitlines())}
 
 #: Units of the simulated values (docs/simulation.md, Metrics): an L2 norm carries s^½.
 SIM_UNIT = {
@@ -134,38 +126,24 @@ class Run:
 
 # ----------------------------------------------------------------------------- loading
 
-def _read_run(d: Path):
-    """logio.read_run, imported late so the report module loads before logio exists."""
-    from .logio import read_run
-    return read_run(d)
-
-
-def _compute_metrics(log, t_max: float) -> dict:
-    """metrics.metrics, imported late for the same reason."""
-    from .metrics import metrics
-    return metrics(log, t_max)
-
-
 def load_run(d) -> Run:
     """Read one run directory; errors (logio.RunDirError, FileNotFoundError) name the file and the problem."""
-    from .logio import RunDirError
-
     d = Path(d)
     if not (d / "log.parquet").is_file():
         raise FileNotFoundError(f"{d}: no log.parquet (not a run directory of `tiltmrac simulate`)")
-    log, metrics = _read_run(d)
+    log, metrics = read_run(d)
     if log.law not in LAW_STYLE:
-        raise RunDirError(f"{d}: unknown law {log.law!r} (expected one of {', '.join(LAW_ORDER)})")
+        raise RunDirError(None, source=d, reason=f"unknown law {log.law!r} (expected one of {', '.join(LAW_ORDER)})")
     missing = [c for c in REQUIRED_COLUMNS if c not in log.columns]
     if missing:
-        raise RunDirError(f"{d}: log.parquet lacks column(s) {', '.join(missing)}")
+        raise RunDirError(None, source=d, reason=f"log.parquet lacks column(s) {', '.join(missing)}")
     if np.asarray(log.columns["t"]).size == 0:
-        raise RunDirError(f"{d}: log.parquet has no rows: nothing to draw")
+        raise RunDirError(None, source=d, reason="log.parquet has no rows: nothing to draw")
     _check_metrics(d / "metrics.json", metrics)
     run = Run(d, log, dict(metrics or {}))
     absent = [k for k in PAPER_TABLE_I if k not in run.metrics]
     if absent:  # metrics.json older or partial: recompute from the log
-        run.metrics = {**_compute_metrics(log, t_max(run)), **run.metrics}
+        run.metrics = {**run_metrics(log, t_max(run)), **run.metrics}
     return run
 
 
@@ -175,28 +153,24 @@ _FACT_KEYS = ("t_taut_s", "h_min", "h_first_violation_s")
 
 def _check_metrics(path, metrics: dict) -> None:
     """Every value the report reads from metrics.json is a finite number or null (RunDirError otherwise)."""
-    from .logio import RunDirError
-
     for key in (*PAPER_TABLE_I, *_FACT_KEYS):
         value = metrics.get(key)
         if value is None:
             continue
         if isinstance(value, bool) or not isinstance(value, (int, float)) or not math.isfinite(value):
-            raise RunDirError(f"{path}: {key!r} must be a number or null, got {value!r:.60}")
+            raise RunDirError(None, source=path, reason=f"{key!r} must be a number or null, got {value!r:.60}")
 
 
 def load_runs(dirs) -> list[Run]:
     """Read every directory, one run per law, in LAW_ORDER."""
-    from .logio import RunDirError
-
     if not dirs:
-        raise RunDirError("make_report needs at least one run directory")
+        raise RunDirError(None, "make_report needs at least one run directory")
     seen: dict[str, Path] = {}
     runs = []
     for d in dirs:
         run = load_run(d)
         if run.law in seen:
-            raise RunDirError(f"two runs of law {run.law!r}: {seen[run.law]} and {run.dir}")
+            raise RunDirError(None, source=f"two runs of law {run.law!r}", reason=f"{seen[run.law]} and {run.dir}")
         seen[run.law] = run.dir
         runs.append(run)
     return sorted(runs, key=lambda r: LAW_ORDER.index(r.law))
@@ -207,8 +181,6 @@ def t_max(run: Run) -> float:
 
     thrust_ratio_Linf = max ‖T_cmd‖ / ‖T_max 1₄‖ = max ‖T_cmd‖ / (2 T_max).
     """
-    from .logio import RunDirError
-
     meta = getattr(run.log, "meta", None) or {}
     ratio = run.metrics.get("thrust_ratio_Linf")
     peak = np.nanmax(run.norm([f"T_cmd_{i}" for i in range(1, 5)])) if run.col("t").size else np.nan
@@ -216,7 +188,8 @@ def t_max(run: Run) -> float:
     if meta.get("T_max") is not None:
         value = meta["T_max"]
         if isinstance(value, bool) or not isinstance(value, (int, float)) or not 0 < value < math.inf:
-            raise RunDirError(f"{run.dir / 'run.json'}: meta 'T_max' must be a number > 0 (N), got {value!r:.60}")
+            raise RunDirError(None, source=run.dir / 'run.json',
+                              reason=f"meta 'T_max' must be a number > 0 (N), got {value!r:.60}")
         value = float(value)
         if from_metrics is not None and not math.isclose(value, from_metrics, rel_tol=1e-6):
             # Fig. 8 would then disagree with Table I's thrust rows
@@ -224,7 +197,8 @@ def t_max(run: Run) -> float:
                           f"{from_metrics:g} N", stacklevel=2)
         return value
     if from_metrics is None:
-        raise RunDirError(f"{run.dir}: no T_max in the log's meta and no thrust_ratio_Linf to recover it")
+        raise RunDirError(None, source=run.dir,
+                          reason="no T_max in the log's meta and no thrust_ratio_Linf to recover it")
     return from_metrics
 
 
@@ -535,10 +509,6 @@ def comparison(runs: list[Run]) -> list[dict]:
 
 
 # ----------------------------------------------------------------------------- Markdown
-
-def _fmt(x, spec: str = ".4g") -> str:
-    return "—" if x is None else format(x, spec)
-
 
 def _pct(x) -> str:
     return "—" if x is None else f"{x:.2f} %"

@@ -1,0 +1,55 @@
+"""Real-time scheduling of the calling thread: the companion's control loop, the SITL vehicle's threads.
+
+Linux only where permitted (SCHED_FIFO needs CAP_SYS_NICE or an rtprio limit); everywhere else
+the functions fall back quietly and say what they got, so a flight logs how it was scheduled.
+"""
+from __future__ import annotations
+
+import os
+
+__all__ = ["RT_PRIORITY", "NICE", "scheduling", "restore_scheduling", "raise_priority"]
+
+#: SCHED_FIFO priority asked for by the control loop and the SITL vehicle's threads (1..99;
+#: low, so kernel threads still come first).
+RT_PRIORITY = 10
+#: The nice value asked for where SCHED_FIFO is not permitted.
+NICE = -10
+
+
+def scheduling() -> tuple | None:
+    """The calling thread's (policy, priority, nice), for ``restore_scheduling``."""
+    try:
+        return os.sched_getscheduler(0), os.sched_getparam(0).sched_priority, os.getpriority(os.PRIO_PROCESS, 0)
+    except (OSError, AttributeError):
+        return None
+
+
+def restore_scheduling(saved) -> None:
+    """Put the calling thread back to ``saved`` (from ``scheduling``); never raises."""
+    if saved is None:
+        return
+    policy, priority, nice = saved
+    try:
+        os.sched_setscheduler(0, policy, os.sched_param(priority))
+        os.setpriority(os.PRIO_PROCESS, 0, nice)
+    except (OSError, AttributeError):
+        pass
+
+
+def raise_priority(priority: int = RT_PRIORITY) -> str:
+    """Give the calling thread real-time scheduling where the system permits it.
+
+    Tries SCHED_FIFO at ``priority``, else the nice value NICE, else leaves the thread as it
+    is; never raises. Returns what it got: "SCHED_FIFO 10", "nice -10" or "unchanged (why)".
+    Processes started from the thread afterwards inherit it (``restore_scheduling`` undoes it).
+    """
+    try:
+        os.sched_setscheduler(0, os.SCHED_FIFO, os.sched_param(priority))
+        return f"SCHED_FIFO {priority}"
+    except (OSError, AttributeError) as err:
+        why = str(err)
+    try:
+        os.setpriority(os.PRIO_PROCESS, 0, NICE)       # on Linux, 0 is the calling thread
+        return f"nice {NICE}"
+    except (OSError, AttributeError) as err:
+        return f"unchanged ({why}; {err})"
