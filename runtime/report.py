@@ -37,9 +37,6 @@ from .core.logio import RunDirError, read_run
 from .core.metrics import metrics as run_metrics
 from .mission.reference import PAPER_DURATION
 
-#: Laws in the order they are drawn and tabulated (the law registry's order).
-LAW_ORDER = tuple(LAWS)
-
 #: The reference's style: black dashed, which no law's style (core/laws.py) uses.
 REF_STYLE = {"color": "black", "linestyle": (0, (4, 3)), "linewidth": 1.2}
 
@@ -133,7 +130,7 @@ def load_run(d) -> Run:
         raise FileNotFoundError(f"{d}: no log.parquet (not a run directory of `tiltmrac simulate`)")
     log, metrics = read_run(d)
     if log.law not in LAW_STYLE:
-        raise RunDirError(None, source=d, reason=f"unknown law {log.law!r} (expected one of {', '.join(LAW_ORDER)})")
+        raise RunDirError(None, source=d, reason=f"unknown law {log.law!r} (expected one of {', '.join(LAWS)})")
     missing = [c for c in REQUIRED_COLUMNS if c not in log.columns]
     if missing:
         raise RunDirError(None, source=d, reason=f"log.parquet lacks column(s) {', '.join(missing)}")
@@ -162,7 +159,7 @@ def _check_metrics(path, metrics: dict) -> None:
 
 
 def load_runs(dirs) -> list[Run]:
-    """Read every directory, one run per law, in LAW_ORDER."""
+    """Read every directory, one run per law, in the law registry's order (core/laws.py)."""
     if not dirs:
         raise RunDirError(None, "make_report needs at least one run directory")
     seen: dict[str, Path] = {}
@@ -173,7 +170,7 @@ def load_runs(dirs) -> list[Run]:
             raise RunDirError(None, source=f"two runs of law {run.law!r}", reason=f"{seen[run.law]} and {run.dir}")
         seen[run.law] = run.dir
         runs.append(run)
-    return sorted(runs, key=lambda r: LAW_ORDER.index(r.law))
+    return sorted(runs, key=lambda r: list(LAWS).index(r.law))
 
 
 def t_max(run: Run) -> float:

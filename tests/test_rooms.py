@@ -158,3 +158,46 @@ def test_a_planted_cycle_is_found(tmp_path):
     _plant(runtime / "core" / "logio.py", "from .metrics import metrics")
     found = cycles(runtime)
     assert any({f"{PACKAGE}.core.metrics", f"{PACKAGE}.core.logio"} <= set(c) for c in found), found
+
+
+#: Facts of the runtime that have one definition (docs/runtime.md): fact -> the spellings it had;
+#: exactly one module-level assignment, class or function of runtime/ (or firmware/make_replay.py)
+#: may define it under any of them.
+ONE_DEFINITION = {
+    "spin signs": ("SPIN_SIGNS",), "corners": ("CORNERS", "_CORNERS"), "law list": ("LAWS", "LAW_ORDER"),
+    "law labels": ("LAW_LABEL",), "law styles": ("LAW_STYLE",), "exit codes": ("ExitCode",),
+    "failsafe bits": ("FAILSAFE",), "AX-12A tick": ("RAD_PER_TICK",), "AX-12A range": ("TICKS_MAX",),
+    "landing height": ("LANDED_HEIGHT_M",), "landing tilt": ("LANDED_TILT_RAD",),
+    "real-time priority": ("RT_PRIORITY",), "frame inertia": ("frame_inertia", "frame_properties"),
+    "json": ("jsonable", "_jsonable"), "table numbers": ("fmt", "_fmt"), "TOML text": ("read_toml",),
+    "--set": ("parse_set", "_override"), "did you mean": ("did_you_mean",),
+}
+
+
+def definitions(paths) -> dict[str, list[str]]:
+    """name -> 'file:line' of each module-level assignment, class or function defining it."""
+    out: dict[str, list[str]] = {}
+    for path in paths:
+        for node in ast.parse(path.read_text()).body:
+            if isinstance(node, (ast.FunctionDef, ast.ClassDef)):
+                names = [node.name]
+            elif isinstance(node, ast.Assign):
+                names = [t.id for t in node.targets if isinstance(t, ast.Name)]
+            elif isinstance(node, ast.AnnAssign) and isinstance(node.target, ast.Name):
+                names = [node.target.id]
+            else:
+                continue
+            for n in names:
+                out.setdefault(n, []).append(f"{path.relative_to(ROOT)}:{node.lineno}")
+    return out
+
+
+#: Same name, another fact: params.LAWS are the controller's tr_law names (the C interface's).
+OTHER_FACTS = ("runtime/params.py",)
+
+
+def test_each_fact_is_defined_once():
+    found = definitions([*sorted((ROOT / "runtime").rglob("*.py")), ROOT / "firmware" / "make_replay.py"])
+    found["LAWS"] = [p for p in found.get("LAWS", []) if not p.startswith(OTHER_FACTS)]
+    places = {fact: [p for n in names for p in found.get(n, [])] for fact, names in ONE_DEFINITION.items()}
+    assert {fact: where for fact, where in places.items() if len(where) != 1} == {}

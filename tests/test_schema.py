@@ -139,3 +139,16 @@ def test_read_value_reads_by_the_rule():
                                ("x", R("list"), "an array"), ([1, True], R("vec", n=2), "array of numbers")):
         with pytest.raises(err, match=words):
             schema.read_value("k", copy.deepcopy(value), rule, "f.toml", err)
+
+
+def test_the_example_of_docs_runtime_md_prints_what_it_says(capsys, monkeypatch):
+    """Each Python block of docs/runtime.md runs from the repository root; its "# " lines are its output."""
+    import re
+
+    monkeypatch.chdir(ROOT)
+    blocks = re.findall(r"```python\n(.*?)```", (ROOT / "docs" / "runtime.md").read_text(), re.S)
+    assert blocks
+    for block in blocks:
+        exec(compile(block, "docs/runtime.md", "exec"), {})
+        said = [line[2:] for line in block.splitlines() if line.startswith("# ")]
+        assert capsys.readouterr().out.splitlines() == said

@@ -53,7 +53,7 @@ SCENARIOS = {"1_12": "scenarios/paper_cart.toml", "P": "scenarios/paper_cart_the
 #: Barrier levels of the grid: the paper's 185.5 down to where (47) leaves the set too.
 H_MAX = (185.5, 20.0, 5.0, 3.0, 1.5, 1.0)
 #: Laws of the grid: (46), (47) and the PD baseline (its h is that of e alone, dTheta = 0).
-LAWS = ("crmrac", "emod", "pd")
+STUDY_LAWS = ("crmrac", "emod", "pd")
 #: The randomized draws: cart mass, rope length, centre-of-mass error along x, mocap delay and noise.
 VARY = ("cart.mass=uniform(4.0, 8.5)",
         "rope.length=uniform(1.6, 2.0)",
@@ -97,7 +97,7 @@ def cell_dir(runs: Path, m: str, h_max: float, rate: float | None = None) -> Pat
 
 def grid_cells(runs: Path) -> dict:
     """{(m, h_max): (dir, scenario, --set texts, laws)} of the grid."""
-    return {(m, h): (cell_dir(runs, m, h), path, [f"controller.h_max={h!r}"], list(LAWS))
+    return {(m, h): (cell_dir(runs, m, h), path, [f"controller.h_max={h!r}"], list(STUDY_LAWS))
             for m, path in SCENARIOS.items() for h in H_MAX}
 
 
@@ -354,7 +354,7 @@ def _rate_figure(grid: dict, key: str, title: str) -> Figure:
     axes = fig.subplots(1, len(SCENARIOS), sharey=True)
     x = np.arange(len(H_MAX))
     for ax, m in zip(axes, SCENARIOS):
-        for j, law in enumerate(LAWS):
+        for j, law in enumerate(STUDY_LAWS):
             k = np.array([grid[(m, h)][law][key] for h in H_MAX], float)
             n = np.array([grid[(m, h)][law]["n"] for h in H_MAX], float)
             ci = np.array([grid[(m, h)][law][key + "_ci"] for h in H_MAX], float)
@@ -377,7 +377,7 @@ def _hmin_figure(grid: dict) -> Figure:
     axes = fig.subplots(1, len(SCENARIOS), sharey=True)
     x = np.arange(len(H_MAX))
     for ax, m in zip(axes, SCENARIOS):
-        for j, law in enumerate(LAWS):
+        for j, law in enumerate(STUDY_LAWS):
             pc = [grid[(m, h)][law]["h_min"] for h in H_MAX]
             med = np.array([np.nan if p["p50"] is None else p["p50"] / h for p, h in zip(pc, H_MAX)])
             lo = np.array([np.nan if p["p5"] is None else p["p5"] / h for p, h in zip(pc, H_MAX)])
@@ -438,7 +438,7 @@ def _share_text(k, n, ci):
 def grid_table(grid: dict) -> list[str]:
     """One row per (M, h_max, law): how often the law left C and crashed, its h_min and errors."""
     def rows(g):
-        for law in LAWS:
+        for law in STUDY_LAWS:
             s, hm = g[law], g[law]["h_min"]
             yield (f"{LAW_LABEL[law]} | {_share_text(s['left'], s['n'], s['left_ci'])} | "
                    f"{_share_text(s['crashed'], s['n'], s['crashed_ci'])} | "
@@ -491,9 +491,9 @@ def conclusion(grid: dict, rates: dict, h_star: float, hover: dict) -> list[str]
     and the hover's drift."""
     out = []
     for m in SCENARIOS:
-        low = {law: lowest_clean(grid, m, law) for law in LAWS}
+        low = {law: lowest_clean(grid, m, law) for law in STUDY_LAWS}
         text = ", ".join(f"{LAW_LABEL[law]} down to h_max = {_f(low[law], 'g')}" if low[law] is not None
-                         else f"{LAW_LABEL[law]} at no h_max" for law in LAWS)
+                         else f"{LAW_LABEL[law]} at no h_max" for law in STUDY_LAWS)
         only46 = sum(grid[(m, h)]["paired"]["only_47_left"] for h in H_MAX)
         only47 = sum(grid[(m, h)]["paired"]["only_46_left"] for h in H_MAX)
         out.append(f"- **M = {_m_name(m)}**: every draw stayed inside C with {text}. Over the grid, (46) kept "
@@ -582,7 +582,7 @@ def write_page(path: Path, fig_dir: Path, n: int, grid: dict, rates: dict, h_sta
          *[f"| {r:g} | {LAW_LABEL[law]} | {_share_text(s['left'], s['n'], s['left_ci'])} | "
            f"{_share_text(s['crashed'], s['n'], s['crashed_ci'])} | {_f(s['h_min']['p5'])} / "
            f"{_f(s['h_min']['p50'])} / {_f(s['h_min']['p95'])} |"
-           for r in RATES_HZ for law, s in rates[r].items() if law in LAWS],
+           for r in RATES_HZ for law, s in rates[r].items() if law in STUDY_LAWS],
          "",
          f"## A {HOVER_S:g} s hover: does (47) drift?",
          "",

@@ -1,7 +1,7 @@
 """The vehicle's geometry (docs/conventions.md): rotor corners, spin directions, the frame's inertia.
 
 Propellers 1..4 sit at r_i = (+-Lx, +-Ly, Lz) from the point A in the body frame, in the order of
-``CORNERS`` (decision D-7), and spin with the signs ``SPIN_SIGNS`` (Omega_dot_i = SPIN_SIGNS[i] |..|).
+``CORNERS`` (decision D-7), and spin about their axes n_i in the directions ``SPIN_SIGNS``.
 ``frame_properties`` splits a true vehicle into the Kane model's frame and its four spinning
 groups; the scenario loader checks the frame it leaves, the simulator flies it.
 """
@@ -15,7 +15,8 @@ __all__ = ["CORNERS", "SPIN_SIGNS", "rotor_positions", "point_mass_inertia", "fr
 CORNERS = np.array([(1, 1, 1), (-1, 1, 1), (-1, -1, 1), (1, -1, 1)], dtype=float)
 CORNERS.flags.writeable = False
 
-#: Spin direction of propellers 1..4 (docs/conventions.md): Omega_dot_i = SPIN_SIGNS[i] sqrt(T_i / k).
+#: Spin direction of propellers 1..4 about their spin axes n_i (docs/conventions.md): by (27),
+#: Omega_dot_i = SPIN_SIGNS[i] sqrt(T_i / k).
 SPIN_SIGNS = np.array([-1.0, 1.0, -1.0, 1.0])
 SPIN_SIGNS.flags.writeable = False
 
