@@ -119,6 +119,31 @@ def test_every_room_imports_only_what_it_may():
     assert violations(ROOT / "runtime") == []
 
 
+def test_every_import_names_a_module_of_the_tree():
+    """Each ``from X import ...`` of the runtime names a module that exists (those inside functions
+    run only when called, so a moved module would otherwise be found by a flight)."""
+    runtime = ROOT / "runtime"
+    known = modules(runtime)
+    missing = []
+    for mod, path in known.items():
+        if mod == f"{PACKAGE}.package_init":          # installed as tiltmrac/__init__.py: its "." is tiltmrac
+            continue
+        package = mod if path.name == "__init__.py" else mod.rpartition(".")[0]
+        for node in ast.walk(ast.parse(path.read_text())):
+            if isinstance(node, ast.ImportFrom) and node.level:
+                parts = package.split(".")[: len(package.split(".")) - node.level + 1]
+                base = ".".join(parts + ([node.module] if node.module else []))
+            elif isinstance(node, ast.ImportFrom):
+                base = node.module or ""
+            elif isinstance(node, ast.Import):
+                base = next((a.name for a in node.names if a.name.startswith(PACKAGE + ".")), "")
+            else:
+                continue
+            if base.startswith(PACKAGE + ".") and base not in known:
+                missing.append(f"{path.relative_to(ROOT)}:{node.lineno}: {base}")
+    assert missing == []
+
+
 def test_no_import_cycle():
     assert cycles(ROOT / "runtime") == []
 
