@@ -13,8 +13,8 @@ import numpy as np
 import pytest
 
 from tiltmrac.runtime.flight import flightlog as F
-from tiltmrac.runtime.sim import logio
-from tiltmrac.runtime.sim import metrics as M
+from tiltmrac.runtime.core import logio
+from tiltmrac.runtime.core import metrics as M
 
 T_MAX = 10.0
 HZ = 150.0
@@ -126,7 +126,7 @@ def test_real_flight_metrics_are_not_null(tmp_path):
 def test_a_flights_report_shows_its_table_i_as_flown(tmp_path):
     """``tiltmrac report`` of a flight: Table I with the flight's norms in its column, labelled
     flown (not simulated), as README's "Flying" shows it."""
-    from tiltmrac.runtime.sim.report import make_report
+    from tiltmrac.runtime.report import make_report
 
     _synthetic_flight(tmp_path / "run")
     make_report([tmp_path / "run"], tmp_path / "report")

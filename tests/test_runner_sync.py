@@ -1,5 +1,5 @@
 """The fly loop synchronized to the autopilot's ATTITUDE stream, and Python's collector kept out of
-the loop (runtime/flight/runner.py, "Synchronized to the autopilot"; runtime/flight/gc_policy.py).
+the loop (runtime/flight/runner.py, "Synchronized to the autopilot"; runtime/core/gc_policy.py).
 Fake links on a fake clock: nothing here waits in real time."""
 import gc
 
@@ -7,7 +7,7 @@ import numpy as np
 import pytest
 from test_runner import FakeAutopilot, runner
 
-from tiltmrac.runtime.flight import gc_policy
+from tiltmrac.runtime.core import gc_policy
 from tiltmrac.runtime.flight.autopilot import AttitudeSample
 from tiltmrac.runtime.flight.runner import SYNC_SLEW, SYNC_WINDOW
 

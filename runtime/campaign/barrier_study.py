@@ -40,10 +40,11 @@ import numpy as np
 from matplotlib.figure import Figure
 
 from .. import params as _params
+from ..core.laws import LAW_LABEL, LAW_STYLE
+from ..core.metrics import metrics
+from ..mission.scenario import load as load_scenario
+from ..report import DPI
 from ..sim.flight import fly
-from ..sim.metrics import metrics
-from ..sim.report import DPI, LAW_LABEL, LAW_STYLE
-from ..sim.scenario import load as load_scenario
 from .driver import campaign_meta, check_or_write_meta, finished_runs, fly_draw, gather, write_part
 from .summary import normalize, percentiles, read_runs, wilson_interval
 
@@ -52,7 +53,7 @@ SCENARIOS = {"1_12": "scenarios/paper_cart.toml", "P": "scenarios/paper_cart_the
 #: Barrier levels of the grid: the paper's 185.5 down to where (47) leaves the set too.
 H_MAX = (185.5, 20.0, 5.0, 3.0, 1.5, 1.0)
 #: Laws of the grid: (46), (47) and the PD baseline (its h is that of e alone, dTheta = 0).
-LAWS = ("crmrac", "emod", "pd")
+STUDY_LAWS = ("crmrac", "emod", "pd")
 #: The randomized draws: cart mass, rope length, centre-of-mass error along x, mocap delay and noise.
 VARY = ("cart.mass=uniform(4.0, 8.5)",
         "rope.length=uniform(1.6, 2.0)",
@@ -96,7 +97,7 @@ def cell_dir(runs: Path, m: str, h_max: float, rate: float | None = None) -> Pat
 
 def grid_cells(runs: Path) -> dict:
     """{(m, h_max): (dir, scenario, --set texts, laws)} of the grid."""
-    return {(m, h): (cell_dir(runs, m, h), path, [f"controller.h_max={h!r}"], list(LAWS))
+    return {(m, h): (cell_dir(runs, m, h), path, [f"controller.h_max={h!r}"], list(STUDY_LAWS))
             for m, path in SCENARIOS.items() for h in H_MAX}
 
 
@@ -353,7 +354,7 @@ def _rate_figure(grid: dict, key: str, title: str) -> Figure:
     axes = fig.subplots(1, len(SCENARIOS), sharey=True)
     x = np.arange(len(H_MAX))
     for ax, m in zip(axes, SCENARIOS):
-        for j, law in enumerate(LAWS):
+        for j, law in enumerate(STUDY_LAWS):
             k = np.array([grid[(m, h)][law][key] for h in H_MAX], float)
             n = np.array([grid[(m, h)][law]["n"] for h in H_MAX], float)
             ci = np.array([grid[(m, h)][law][key + "_ci"] for h in H_MAX], float)
@@ -376,7 +377,7 @@ def _hmin_figure(grid: dict) -> Figure:
     axes = fig.subplots(1, len(SCENARIOS), sharey=True)
     x = np.arange(len(H_MAX))
     for ax, m in zip(axes, SCENARIOS):
-        for j, law in enumerate(LAWS):
+        for j, law in enumerate(STUDY_LAWS):
             pc = [grid[(m, h)][law]["h_min"] for h in H_MAX]
             med = np.array([np.nan if p["p50"] is None else p["p50"] / h for p, h in zip(pc, H_MAX)])
             lo = np.array([np.nan if p["p5"] is None else p["p5"] / h for p, h in zip(pc, H_MAX)])
@@ -435,34 +436,38 @@ def _share_text(k, n, ci):
 
 
 def grid_table(grid: dict) -> list[str]:
-    lines = ["| M | h_max | law | left C: k/n (%, 95 % CI) | crashed: k/n (%, 95 % CI) | h_min p5 / p50 / p95 "
-             "| ‖r − r_ref‖∞ p50 (m) | ‖θ‖∞ p50 (deg) |",
-             "|---|---|---|---|---|---|---|---|"]
-    for m in SCENARIOS:
-        for h in H_MAX:
-            for law in LAWS:
-                s = grid[(m, h)][law]
-                hm = s["h_min"]
-                lines.append(f"| {'1₁₂' if m == '1_12' else 'P'} | {h:g} | {LAW_LABEL[law]} | "
-                             f"{_share_text(s['left'], s['n'], s['left_ci'])} | "
-                             f"{_share_text(s['crashed'], s['n'], s['crashed_ci'])} | "
-                             f"{_f(hm['p5'])} / {_f(hm['p50'])} / {_f(hm['p95'])} | "
-                             f"{_f(s['pos']['p50'])} | {_f(s['pitch']['p50'])} |")
-    return lines
+    """One row per (M, h_max, law): how often the law left C and crashed, its h_min and errors."""
+    def rows(g):
+        for law in STUDY_LAWS:
+            s, hm = g[law], g[law]["h_min"]
+            yield (f"{LAW_LABEL[law]} | {_share_text(s['left'], s['n'], s['left_ci'])} | "
+                   f"{_share_text(s['crashed'], s['n'], s['crashed_ci'])} | "
+                   f"{_f(hm['p5'])} / {_f(hm['p50'])} / {_f(hm['p95'])} | "
+                   f"{_f(s['pos']['p50'])} | {_f(s['pitch']['p50'])} |")
+    return _per_cell(grid, "| M | h_max | law | left C: k/n (%, 95 % CI) | crashed: k/n (%, 95 % CI) | h_min p5 / "
+                           "p50 / p95 | ‖r − r_ref‖∞ p50 (m) | ‖θ‖∞ p50 (deg) |", rows)
 
 
 def paired_table(grid: dict) -> list[str]:
-    lines = ["| M | h_max | draws both completed | Δ‖r − r_ref‖∞ (46) − (47), p5 / p50 / p95 (m) "
-             "| Δ‖θ‖∞ p5 / p50 / p95 (deg) | only (46) left C | only (47) left C |",
-             "|---|---|---|---|---|---|---|"]
+    """One row per (M, h_max): the paired differences (46) - (47) on the draws both completed."""
+    def rows(g):
+        p = g["paired"]
+        dp, dt = p["dpos"], p["dpitch"]
+        yield (f"{p['n_both_completed']} | "
+               f"{_f(dp['p5'], '+.3f')} / {_f(dp['p50'], '+.3f')} / {_f(dp['p95'], '+.3f')} | "
+               f"{_f(dt['p5'], '+.2f')} / {_f(dt['p50'], '+.2f')} / {_f(dt['p95'], '+.2f')} | "
+               f"{p['only_46_left']} | {p['only_47_left']} |")
+    return _per_cell(grid, "| M | h_max | draws both completed | Δ‖r − r_ref‖∞ (46) − (47), p5 / p50 / p95 (m) "
+                           "| Δ‖θ‖∞ p5 / p50 / p95 (deg) | only (46) left C | only (47) left C |", rows)
+
+
+def _per_cell(grid: dict, header: str, rows) -> list[str]:
+    """A Markdown table: header, its rule, then for each grid cell (M, h_max) in order the rows
+    rows(grid[(M, h_max)]) yields, each after the cell's "| M | h_max | "."""
+    lines = [header, "|---" * header.count(" | ") + "|---|"]
     for m in SCENARIOS:
         for h in H_MAX:
-            p = grid[(m, h)]["paired"]
-            dp, dt = p["dpos"], p["dpitch"]
-            lines.append(f"| {'1₁₂' if m == '1_12' else 'P'} | {h:g} | {p['n_both_completed']} | "
-                         f"{_f(dp['p5'], '+.3f')} / {_f(dp['p50'], '+.3f')} / {_f(dp['p95'], '+.3f')} | "
-                         f"{_f(dt['p5'], '+.2f')} / {_f(dt['p50'], '+.2f')} / {_f(dt['p95'], '+.2f')} | "
-                         f"{p['only_46_left']} | {p['only_47_left']} |")
+            lines += [f"| {_m_name(m)} | {h:g} | {row}" for row in rows(grid[(m, h)])]
     return lines
 
 
@@ -486,9 +491,9 @@ def conclusion(grid: dict, rates: dict, h_star: float, hover: dict) -> list[str]
     and the hover's drift."""
     out = []
     for m in SCENARIOS:
-        low = {law: lowest_clean(grid, m, law) for law in LAWS}
+        low = {law: lowest_clean(grid, m, law) for law in STUDY_LAWS}
         text = ", ".join(f"{LAW_LABEL[law]} down to h_max = {_f(low[law], 'g')}" if low[law] is not None
-                         else f"{LAW_LABEL[law]} at no h_max" for law in LAWS)
+                         else f"{LAW_LABEL[law]} at no h_max" for law in STUDY_LAWS)
         only46 = sum(grid[(m, h)]["paired"]["only_47_left"] for h in H_MAX)
         only47 = sum(grid[(m, h)]["paired"]["only_46_left"] for h in H_MAX)
         out.append(f"- **M = {_m_name(m)}**: every draw stayed inside C with {text}. Over the grid, (46) kept "
@@ -577,7 +582,7 @@ def write_page(path: Path, fig_dir: Path, n: int, grid: dict, rates: dict, h_sta
          *[f"| {r:g} | {LAW_LABEL[law]} | {_share_text(s['left'], s['n'], s['left_ci'])} | "
            f"{_share_text(s['crashed'], s['n'], s['crashed_ci'])} | {_f(s['h_min']['p5'])} / "
            f"{_f(s['h_min']['p50'])} / {_f(s['h_min']['p95'])} |"
-           for r in RATES_HZ for law, s in rates[r].items() if law in LAWS],
+           for r in RATES_HZ for law, s in rates[r].items() if law in STUDY_LAWS],
          "",
          f"## A {HOVER_S:g} s hover: does (47) drift?",
          "",

@@ -61,7 +61,7 @@ mission survived the rope's jerk. The
 loop asks for real-time priority (``raise_priority``: SCHED_FIFO, else a lower nice value,
 else unchanged, logged as the ``priority`` event) so that other work on the companion
 computer cannot starve it, and keeps Python's garbage collector from pausing it
-(runtime/flight/gc_policy.py: no full collection in flight, the young generations only in a
+(runtime/core/gc_policy.py: no full collection in flight, the young generations only in a
 cycle's slack).
 
 A non-finite command never reaches a link: the controller's own guarantee is checked again
@@ -71,7 +71,6 @@ Nothing here imports sympy or casadi.
 from __future__ import annotations
 
 import math
-import os
 import time
 from dataclasses import dataclass, field
 
@@ -80,10 +79,11 @@ import numpy as np
 import tiltmrac
 from tiltmrac import kernels
 
-from ..sim.plant import SPIN_SIGNS
+from ..core.geometry import SPIN_SIGNS
+from ..core.realtime import raise_priority, restore_scheduling, scheduling
 from .config import ERROR_BITS
 from .flightlog import MODES
-from .gc_policy import paused_collector
+from ..core.gc_policy import paused_collector
 
 MODE = MODES                        # the state machine's codes in the log's ``mode`` column
 FAILSAFE = {"MOCAP_STALE": 1, "HEARTBEAT_LOST": 2, "ATTITUDE_STALE": 4, "SERVO_ERROR": 8, "CONTROLLER": 16}
@@ -103,11 +103,6 @@ LAND_CONFIRM_S = 0.1
 #: A landing whose reference reached the ground this long ago without a measured touch-down
 #: stops the motors and ends unconfirmed (s).
 LAND_TIMEOUT_S = 3.0
-#: SCHED_FIFO priority asked for by the control loop and the SITL vehicle's threads (1..99;
-#: low, so kernel threads still come first).
-RT_PRIORITY = 10
-#: The nice value asked for where SCHED_FIFO is not permitted.
-NICE = -10
 #: Synchronized cycles: a new ATTITUDE within this share of a period before or after a cycle's
 #: deadline starts the cycle ...
 SYNC_WINDOW = 0.5
@@ -116,45 +111,6 @@ SYNC_WINDOW = 0.5
 SYNC_SLEW = 1.0 / 16.0
 #: ... when the ATTITUDE stream's period is within this share of the loop's.
 SYNC_RATE_TOLERANCE = 0.1
-
-
-def scheduling() -> tuple | None:
-    """The calling thread's (policy, priority, nice), for ``restore_scheduling``."""
-    try:
-        return os.sched_getscheduler(0), os.sched_getparam(0).sched_priority, os.getpriority(os.PRIO_PROCESS, 0)
-    except (OSError, AttributeError):
-        return None
-
-
-def restore_scheduling(saved) -> None:
-    """Put the calling thread back to ``saved`` (from ``scheduling``); never raises."""
-    if saved is None:
-        return
-    policy, priority, nice = saved
-    try:
-        os.sched_setscheduler(0, policy, os.sched_param(priority))
-        os.setpriority(os.PRIO_PROCESS, 0, nice)
-    except (OSError, AttributeError):
-        pass
-
-
-def raise_priority(priority: int = RT_PRIORITY) -> str:
-    """Give the calling thread real-time scheduling where the system permits it.
-
-    Tries SCHED_FIFO at ``priority``, else the nice value NICE, else leaves the thread as it
-    is; never raises. Returns what it got: "SCHED_FIFO 10", "nice -10" or "unchanged (why)".
-    Processes started from the thread afterwards inherit it (``restore_scheduling`` undoes it).
-    """
-    try:
-        os.sched_setscheduler(0, os.SCHED_FIFO, os.sched_param(priority))
-        return f"SCHED_FIFO {priority}"
-    except (OSError, AttributeError) as err:
-        why = str(err)
-    try:
-        os.setpriority(os.PRIO_PROCESS, 0, NICE)       # on Linux, 0 is the calling thread
-        return f"nice {NICE}"
-    except (OSError, AttributeError) as err:
-        return f"unchanged ({why}; {err})"
 
 
 @dataclass
@@ -229,7 +185,7 @@ class Runner:
         first. Returns cycles, periods (s, between cycle starts), computes (s per cycle) and
         ``timing`` (overruns, skipped_periods, worst_period_s, synced_cycles (started by
         a new ATTITUDE), and the collector's
-        gc_collections and gc_worst_s: runtime/flight/gc_policy.py), also logged as the
+        gc_collections and gc_worst_s: runtime/core/gc_policy.py), also logged as the
         ``loop_timing`` event.
         """
         saved = scheduling()

@@ -33,12 +33,12 @@ import numpy as np
 from tiltmrac import kernels
 
 from .. import params as _params
-from ..flight.gc_policy import paused_collector
-from ..flight.runner import raise_priority
-from ..flight.servos import RAD_PER_TICK, TICKS_MAX
+from ..core.gc_policy import paused_collector
+from ..core.realtime import raise_priority
+from ..link.ax12 import RAD_PER_TICK, TICKS_MAX
 from ..sim.flight import reference_rows, servo_offsets, sim_config
 
-#: The AX-12A's centre tick (its tick size and range are those of the real bus, runtime/flight/servos.py).
+#: The AX-12A's centre tick (its tick size and range are those of the real bus, runtime/link/ax12.py).
 ZERO_TICKS = 512
 #: After this long without a command the virtual autopilot idles the motors (s).
 COMMAND_TIMEOUT_S = 0.5
@@ -51,7 +51,7 @@ MAX_CATCH_UP = 10
 class SitlVehicle:
     """The plant of a scenario stepped in real time; the links are passed in (see ``runtime/sitl``).
 
-    scenario: a Scenario (runtime/sim/scenario.py). autopilot: a VirtualAutopilot;
+    scenario: a Scenario (runtime/mission/scenario.py). autopilot: a VirtualAutopilot;
     ground: a VirtualGroundStation; servos: a VirtualServoBus. rng_seed defaults to the
     scenario's seed. The plant starts as ``tiltmrac simulate`` starts it (hovering at
     ``initial.q``, motors at the weight's share).
@@ -177,7 +177,7 @@ class SitlVehicle:
         backlog. before_step(): called before every period (the fault plan). priority: ask
         for real-time scheduling for this thread (``raise_priority``: a vehicle's physics
         never waits for a busy computer), recorded in ``timing["priority"]``. Python's
-        collector never pauses the loop for a full collection (runtime/flight/gc_policy.py;
+        collector never pauses the loop for a full collection (runtime/core/gc_policy.py;
         ``timing["gc_collections"]``, ``timing["gc_worst_s"]``).
         """
         if priority:
