@@ -163,3 +163,91 @@ def test_cart_coasts_to_rest_against_rolling_resistance():
     expected = 0.5 ** 2 / (2 * cfg["c_rr"] * cfg["g"])
     assert abs(f.state["cart_v"][0]) < 0.02 and f.state["cart_v"][1] == 0.0
     assert travelled == pytest.approx(expected, rel=0.05)
+
+
+# ------------------------------------------------------------------ actuators and sensors
+
+def paper_flight(steps, **changes):
+    """(Flight, cfg, params, reference rows) of the paper scenario with the given config changes."""
+    sc = load(SCENARIO)
+    params = sc.controller_params()
+    cfg = flight.sim_config(sc, params["g"])
+    cfg.update(**changes)
+    ref = flight.reference_rows(sc, steps, params["dt"])
+    return kernels.Flight(cfg, params, ref), cfg, params, ref
+
+
+def quadratic_motor(cfg, T_cmd):
+    """Steady thrust (N) of the quadratic motor behind the autopilot's linear map at hover.
+
+    PWM = s_h + (T_cmd - T_h) / (2 T_max s_h) with s_h = sqrt(h_f), T_h = h_f T_max (the tangent of
+    T = T_max PWM^2 at hover), clipped to [0, 1]; unclipped that is T_cmd + (T_cmd - T_h)^2 / (4 T_max h_f).
+    """
+    hf, T_max = cfg["hover_fraction"], cfg["T_max"]
+    pwm = np.clip(np.sqrt(hf) + (np.asarray(T_cmd) - hf * T_max) / (2 * T_max * np.sqrt(hf)), 0.0, 1.0)
+    return T_max * pwm ** 2
+
+
+def motor_decay(cfg, dt):
+    """Factor by which one control period of RK4 substeps shrinks T - T_ss (the linear lag of tau)."""
+    z = -dt / cfg["substeps"] / cfg["motor_tau"]
+    return (1 + z + z ** 2 / 2 + z ** 3 / 6 + z ** 4 / 24) ** cfg["substeps"]
+
+
+@pytest.mark.parametrize("hover_fraction", [0.3, 0.49, 0.5, 0.7, 0.05])
+def test_start_trim_goes_through_the_quadratic_pwm_curve(hover_fraction):
+    """The start thrusts (a quarter of the weight each, commanded) come out of the PWM curve:
+    above the command by (T - T_h)^2 / (4 T_max h_f) off hover, T_max where the PWM saturates (h_f = 0.05)."""
+    f, cfg, _, _ = paper_flight(10, hover_fraction=hover_fraction)
+    T0 = (cfg["m_f"] + 4 * cfg["m_p"]) * cfg["g"] / 4
+    T_h = hover_fraction * cfg["T_max"]
+    expected = quadratic_motor(cfg, T0)
+    assert np.allclose(f.state["T"], expected, rtol=1e-14, atol=0)
+    if hover_fraction == 0.05:
+        assert expected == cfg["T_max"]                         # PWM clipped at 1
+    else:
+        assert expected == pytest.approx(T0 + (T0 - T_h) ** 2 / (4 * cfg["T_max"] * hover_fraction), rel=1e-12)
+    f_ideal, _, _, _ = paper_flight(10, hover_fraction=hover_fraction, pwm_quadratic=0)
+    assert np.all(f_ideal.state["T"] == T0)                     # the ideal motor delivers the command
+
+
+def test_motors_follow_the_pwm_curve_in_flight():
+    """Over 2 s of the paper flight each period's thrust relaxes, by the motor's first-order lag, to
+    the PWM curve's steady thrust of that period's command (recovered from the log by inverting the lag)."""
+    steps = 300
+    f, cfg, params, _ = paper_flight(steps)
+    c = flight.columns_of(f.run(steps))
+    T = np.column_stack([c[f"T_{i}"] for i in range(1, 5)])
+    T_cmd = np.column_stack([c[f"T_cmd_{i}"] for i in range(1, 5)])
+    rho = motor_decay(cfg, params["dt"])
+    T_ss = (T[1:] - rho * T[:-1]) / (1 - rho)                  # T_k+1 = T_ss + rho (T_k - T_ss)
+    expected = quadratic_motor(cfg, T_cmd[:-1])
+    assert np.max(np.abs(T_ss - expected)) < 1e-9
+    assert np.max(np.abs(expected - T_cmd[:-1])) > 1e-3        # the commands left hover: the curve mattered
+
+
+@pytest.mark.parametrize("delay", [0.02, 0.011, 0.0])
+def test_mocap_position_arrives_after_the_delay(delay):
+    """With no position noise the controller sees, at t_k, the true position of the newest mocap
+    sample t_j with t_j + delay <= t_k, and the velocity by differencing it with the one before."""
+    steps = 120
+    f, cfg, params, ref = paper_flight(steps, pos_noise=0.0, delay=delay)
+    f.set_state(u=[0.3, -0.2, 0.1, 0.0, 0.0, 0.0])            # moving, so a late sample differs
+    c = flight.columns_of(f.run(steps))
+    axes = ("x", "y", "z")
+    q = np.column_stack([c[f"q_{a}"] for a in axes])
+    seen = np.column_stack([c[f"e_{i + 1}"] + c[f"q_ref_{a}"] for i, a in enumerate(axes)])
+    seen_v = np.column_stack([c[f"e_{i + 7}"] for i in range(3)]) + ref[:, 3:6]
+    period, dt = cfg["mocap_period"], params["dt"]
+    assert period == pytest.approx(dt)                         # one sample per row: row j is sample j
+    checked = 0
+    for k in range(steps):
+        j = max((i for i in range(k + 1) if i * period + delay <= c["t"][k] + 1e-12), default=-1)
+        if j < 1:
+            assert np.allclose(seen[k], cfg["q0"][:3], atol=1e-12)     # the start pose until two arrive
+            continue
+        assert np.allclose(seen[k], q[j], rtol=0, atol=1e-12), (k, j)
+        assert np.allclose(seen_v[k], (q[j] - q[j - 1]) / period, rtol=0, atol=1e-9), (k, j)
+        checked += 1
+    assert checked >= steps - 5
+    assert np.min(np.linalg.norm(np.diff(q, axis=0), axis=1)) > 1e-4  # moving: a sample off by one row shows
