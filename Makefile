@@ -59,10 +59,11 @@ paper: selftest
 test: $(STAMPS)/build
 	$(PY) -m pytest -q
 
-## test-fast: the suite without the tests marked slow (real-time flights, multi-process Dask;
-## tests/conftest.py marks them), for the edit-test loop
+## test-fast: the suite without the tests marked slow (real-time flights, multi-process Dask, the long
+## exhaustive checks; tests/conftest.py marks them) and each property test on a twentieth of its
+## examples (the hypothesis profile "fast" of tests/conftest.py), for the edit-test loop
 test-fast: $(STAMPS)/build
-	$(PY) -m pytest -q -m "not slow"
+	$(PY) -m pytest -q -m "not slow" --hypothesis-profile=fast
 
 ## mutants: apply each mutant of tests/mutants/*.toml in a scratch copy, run its tests, report
 ## killed / survived / stale (on demand; MUTANTS=name,... picks some)

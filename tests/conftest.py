@@ -1,18 +1,31 @@
-"""Shared test setup: import paths for the oracle and the multibody model; the `slow` marker.
+"""Shared test setup: import paths for the oracle and the multibody model; the `slow` marker; the
+hypothesis profile of the quick run.
 
-`make test-fast` runs ``pytest -m "not slow"``. Which tests are slow is decided here, by module and
-test name, so that a new test in an end-to-end module is slow without anyone marking it:
+`make test-fast` runs ``pytest -m "not slow" --hypothesis-profile=fast``; `make test` runs every test
+at full strength. Which tests are slow is decided here, by module and test name, so that a new test
+in an end-to-end module is slow without anyone marking it:
 
-* every test of a module whose name holds one of SLOW_MODULE_WORDS (test_flying_e2e.py, and any
-  future e2e, flood or load module): real-time flights through real sockets and processes;
+* every test of a module whose name holds one of SLOW_MODULE_WORDS (test_flying_e2e.py, test_flood.py,
+  test_runner_load.py, and any future e2e, flood or load module): real-time flights through real
+  sockets and processes;
+* every test of SLOW_MODULES: test_fly_outcomes.py (real time too), and the long exhaustive checks
+  (make in scratch clones, the symbolic multibody model, the firmware under QEMU);
 * every test that uses a fixture of SLOW_FIXTURES (test_campaign.py's dask scheduler and worker
-  processes);
-* the tests of SLOW_TESTS: README blocks that fly in real time or start a Dask cluster.
+  processes; test_generated.py's rerun of the derivation);
+* the tests of SLOW_TESTS: README blocks that fly in real time or start a Dask cluster, the strict
+  compile of generated/, whole simulated missions and the CLI's four-law paper and campaign runs.
+
+The property tests set their own example counts (``@settings(max_examples=n)``), which a hypothesis
+profile cannot lower. Under the profile FAST_PROFILE each runs ``fast_examples(n)`` of them instead:
+the same strategies and the same derandomized first examples, fewer of them, so the quick run still
+exercises every property and `make test` still proves each one with its full count.
 """
+import math
 import sys
 from pathlib import Path
 
 import pytest
+from hypothesis import settings
 
 ROOT = Path(__file__).resolve().parents[1]
 for p in (ROOT, ROOT / "tests"):
@@ -21,24 +34,76 @@ for p in (ROOT, ROOT / "tests"):
 
 #: a module whose name contains one of these runs in real time or floods processes
 SLOW_MODULE_WORDS = ("e2e", "flood", "load")
-#: fixtures that start processes (multi-process Dask)
-SLOW_FIXTURES = ("dask_processes",)
+#: whole modules that are slow although their name does not say so
+SLOW_MODULES = (
+    "test_fly_outcomes.py",           # fly and sitl end to end in real time, a failsafe landing
+    "test_makefile.py",               # make in scratch clones: every target rebuilds after an edit
+    "test_multibody.py",              # the independent multibody model (sympy.physics.mechanics) ...
+    "test_multibody_selfcheck.py",    # ... is built symbolically first
+    "test_firmware.py",               # cross-compiles the Cortex-M4F image and runs it under QEMU
+)
+#: fixtures that start processes (multi-process Dask) or rerun the derivation
+SLOW_FIXTURES = ("dask_processes", "regenerated")
 #: single tests (module file name, test function name)
 SLOW_TESTS = {
     ("test_readme.py", "test_flying_section_works_as_written"),      # sitl + fly, 30 s in real time
     ("test_readme.py", "test_campaign_example_runs_as_written"),     # a Dask LocalCluster of processes
+    ("test_generated.py", "test_strict_c99_compile"),                # every generated file, gcc -std=c99 -pedantic
+    # the whole paper mission (and a diverging one), simulated, each law
+    ("test_closed_loop_controller.py", "test_paper_mission_is_tracked_and_e_decays"),
+    ("test_closed_loop_controller.py", "test_full_adaptation_with_the_papers_gamma_diverges"),
+    # `tiltmrac paper` and `campaign` end to end (four laws, their reports)
+    ("test_cli_badinput.py", "test_paper_exits_0_with_the_report_and_says_which_runs_stopped"),
+    ("test_cli_badinput.py", "test_campaign_whose_runs_raise_exits_runs_failed"),
+    ("test_cli_badinput.py", "test_report_of_the_undamaged_run_still_works"),
+    ("test_cli_outdir.py", "test_report_refuses_a_non_empty_out"),
+    ("test_cli_outdir.py", "test_paper_report_names_the_final_run_directories"),
+    ("test_cli_outdir.py", "test_campaign_refuses_another_campaign_and_force_starts_anew"),
 }
+
+#: the hypothesis profile `make test-fast` selects (--hypothesis-profile=fast)
+FAST_PROFILE = "fast"
+#: under it a property test runs this fraction of its own max_examples ...
+FAST_FRACTION = 0.05
+#: ... but at least this many (or all of them, when it asks for fewer)
+FAST_MIN_EXAMPLES = 10
+# tests without their own count get the floor too; every other setting is hypothesis's default
+settings.register_profile(FAST_PROFILE, max_examples=FAST_MIN_EXAMPLES)
+
+
+def fast_examples(n: int) -> int:
+    """The examples a property test asking for n runs under FAST_PROFILE (never more than n)."""
+    return min(n, max(FAST_MIN_EXAMPLES, math.ceil(FAST_FRACTION * n)))
 
 
 def is_slow(module: str, name: str, fixtures) -> bool:
     """Whether a test (its module's file name, its function name, its fixture names) is slow."""
     stem = Path(module).stem
-    return (any(word in stem for word in SLOW_MODULE_WORDS) or any(f in fixtures for f in SLOW_FIXTURES)
-            or (Path(module).name, name) in SLOW_TESTS)
+    return (any(word in stem for word in SLOW_MODULE_WORDS) or Path(module).name in SLOW_MODULES
+            or any(f in fixtures for f in SLOW_FIXTURES) or (Path(module).name, name) in SLOW_TESTS)
+
+
+def use_fast_examples(test) -> None:
+    """Lower a @given test's max_examples to fast_examples(n), in place (once per function).
+
+    Hypothesis reads the settings a test runs with from the attribute its @given wrapper carries
+    (there is no public way to lower a count a test's own @settings fixed); the new settings are
+    the test's own with only max_examples changed.
+    """
+    own = test._hypothesis_internal_use_settings
+    n = fast_examples(own.max_examples)
+    if n < own.max_examples:
+        test._hypothesis_internal_use_settings = settings(own, max_examples=n)
 
 
 def pytest_collection_modifyitems(config, items):
+    fast = config.getoption("hypothesis_profile", None) == FAST_PROFILE
+    lowered = set()
     for item in items:
         function = getattr(item, "originalname", None) or item.name.split("[")[0]
         if is_slow(item.path.name, function, getattr(item, "fixturenames", ())):
             item.add_marker(pytest.mark.slow)
+        test = getattr(getattr(item, "obj", None), "__func__", getattr(item, "obj", None))
+        if fast and getattr(test, "is_hypothesis_test", False) and id(test) not in lowered:
+            use_fast_examples(test)
+            lowered.add(id(test))
