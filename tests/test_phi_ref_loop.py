@@ -88,3 +88,44 @@ def test_phi_ddot_ref_reaches_v_tran_through_r_c():
     (pa, _), (pb, _) = runs[(0.005, 1.0)], runs[(0.005, 3.0)]
     assert np.max(np.abs(pa[:60] - pb[:60])) > 1e-4      # with r_C it does, through the filter
     assert pa[-1] == pytest.approx(pb[-1], abs=1e-9)     # and the fixed point is the filter's own
+
+
+def filter_replay(phi, wn, dt):
+    """The phi_ref filter of the control step over phi (N,) rad: its rate (N,) rad/s and acceleration
+    (N,) rad/s^2, critically damped at wn rad/s by semi-implicit Euler, starting at rest on phi[0]."""
+    x, xd = phi[0], 0.0
+    rate, acc = np.empty_like(phi), np.empty_like(phi)
+    for k, p in enumerate(phi):
+        acc[k] = wn * wn * (p - x) - 2 * wn * xd
+        xd += dt * acc[k]
+        x += dt * xd
+        rate[k] = xd
+    return rate, acc
+
+
+def test_v_is_beta_at_the_filtered_phi_ref_rate_and_acceleration():
+    """Each step's v is (18) at q_ref, qdot_ref, qddot_ref carrying phi_ref and the filter's rate and
+    acceleration: phi_ref_ddot reaches v_tran (about 1 N of v_y in the first steps with r_z = 5 mm),
+    it is not only the rate and the angle that close the loop."""
+    par = dict(config(), r_C=np.array([0.0, 0.0, 0.005]), phi_filter_hz=3.0)
+    ctrl = tiltmrac.Controller(par)
+    meas, ref = tiltmrac.Measurement(), tiltmrac.Reference()
+    meas.q[:] = [0.0, 0.0, 1.0, 0.0, 0.0, 0.0]
+    meas.Omega_dot[:] = math.sqrt(par["m"] * par["g"] / 4 / par["k"])
+    ref.r[:] = [0.0, OFFSET_Y, 1.0]
+    phi, v = np.empty(60), np.empty((60, 6))
+    for k in range(60):
+        cmd = ctrl.step(k * par["dt"], meas, ref)
+        phi[k], v[k] = cmd.phi_ref, cmd.v
+    rate, acc = filter_replay(phi, 2 * math.pi * par["phi_filter_hz"], par["dt"])
+    prop = np.zeros((6, 4))
+    prop[4] = meas.Omega_dot                  # held: no tilt, no spin-up (Omega_ddot = 0 after step 0)
+
+    def beta(k, phi_ddot):
+        return kernels.beta(np.array(meas.q), np.zeros(6), np.array([0.0, OFFSET_Y, 1.0, phi[k], 0.0, 0.0]),
+                            np.array([0.0, 0.0, 0.0, rate[k], 0.0, 0.0]), np.array([0.0, 0.0, 0.0, phi_ddot, 0.0, 0.0]),
+                            np.zeros(6), par["theta_bar"], par["r_C"], par["I"], par["m"], par["g"], prop, par["J"],
+                            par["KP"], par["KD"], par["kappa"])
+    for k in range(1, 60):
+        assert np.allclose(v[k], beta(k, acc[k]), rtol=0, atol=1e-9), k
+    assert max(np.max(np.abs(beta(k, acc[k])[:3] - beta(k, 0.0)[:3])) for k in range(1, 10)) > 0.5
