@@ -60,7 +60,7 @@ test: $(STAMPS)/build
 	$(PY) -m pytest -q
 
 ## test-fast: the suite without the tests marked slow (real-time flights, multi-process Dask, the long
-## exhaustive checks; tests/conftest.py marks them) and each property test on a twentieth of its
+## exhaustive checks; tests/conftest.py marks them) and each property test on a fiftieth of its
 ## examples (the hypothesis profile "fast" of tests/conftest.py), for the edit-test loop
 test-fast: $(STAMPS)/build
 	$(PY) -m pytest -q -m "not slow" --hypothesis-profile=fast

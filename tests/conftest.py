@@ -9,11 +9,12 @@ in an end-to-end module is slow without anyone marking it:
   test_runner_load.py, and any future e2e, flood or load module): real-time flights through real
   sockets and processes;
 * every test of SLOW_MODULES: test_fly_outcomes.py (real time too), and the long exhaustive checks
-  (make in scratch clones, the symbolic multibody model, the firmware under QEMU);
+  (make in scratch clones, the symbolic multibody model, the firmware under QEMU, every kernel
+  against the oracle);
 * every test that uses a fixture of SLOW_FIXTURES (test_campaign.py's dask scheduler and worker
   processes; test_generated.py's rerun of the derivation);
 * the tests of SLOW_TESTS: README blocks that fly in real time or start a Dask cluster, the strict
-  compile of generated/, whole simulated missions and the CLI's four-law paper and campaign runs.
+  compile of generated/, whole or long simulated flights and the CLI's four-law paper and campaign runs.
 
 The property tests set their own example counts (``@settings(max_examples=n)``), which a hypothesis
 profile cannot lower. Under the profile FAST_PROFILE each runs ``fast_examples(n)`` of them instead:
@@ -41,6 +42,7 @@ SLOW_MODULES = (
     "test_multibody.py",              # the independent multibody model (sympy.physics.mechanics) ...
     "test_multibody_selfcheck.py",    # ... is built symbolically first
     "test_firmware.py",               # cross-compiles the Cortex-M4F image and runs it under QEMU
+    "test_cross_oracle.py",           # every kernel against the oracle at many points (make selftest too)
 )
 #: fixtures that start processes (multi-process Dask) or rerun the derivation
 SLOW_FIXTURES = ("dask_processes", "regenerated")
@@ -59,12 +61,17 @@ SLOW_TESTS = {
     ("test_cli_outdir.py", "test_report_refuses_a_non_empty_out"),
     ("test_cli_outdir.py", "test_paper_report_names_the_final_run_directories"),
     ("test_cli_outdir.py", "test_campaign_refuses_another_campaign_and_force_starts_anew"),
+    ("test_cli_outdir.py", "test_fly_into_a_simulated_run_with_no_sitl_leaves_it_byte_for_byte"),  # waits in real time
+    # long simulated flights of the nominal plant and of a logged run
+    ("test_plant.py", "test_hover_at_trim_stays_put"),
+    ("test_plant.py", "test_rk4_is_fourth_order_and_short_last_step"),
+    ("test_flightlog.py", "test_rows_come_back_exactly_and_the_report_draws_them"),
 }
 
 #: the hypothesis profile `make test-fast` selects (--hypothesis-profile=fast)
 FAST_PROFILE = "fast"
 #: under it a property test runs this fraction of its own max_examples ...
-FAST_FRACTION = 0.05
+FAST_FRACTION = 0.02
 #: ... but at least this many (or all of them, when it asks for fewer)
 FAST_MIN_EXAMPLES = 10
 # tests without their own count get the floor too; every other setting is hypothesis's default

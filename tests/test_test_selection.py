@@ -38,7 +38,7 @@ def test_simulation_modules_stay_fast():
     assert conftest.is_slow("test_campaign.py", "test_any", ("tmp_path", "dask_processes"))
 
 
-@pytest.mark.parametrize("n, fast", [(3000, 150), (400, 20), (200, 10), (100, 10), (5, 5), (1, 1)])
+@pytest.mark.parametrize("n, fast", [(3000, 60), (1000, 20), (400, 10), (100, 10), (5, 5), (1, 1)])
 def test_fast_examples(n, fast):
     assert conftest.fast_examples(n) == fast
 
@@ -46,7 +46,7 @@ def test_fast_examples(n, fast):
 COUNTING = '''
 from hypothesis import given, settings, strategies as st
 
-@settings(max_examples=400, derandomize=True, database=None, deadline=None)
+@settings(max_examples=1000, derandomize=True, database=None, deadline=None)
 @given(x=st.integers(0, 10 ** 9))
 def test_counted(x):
     with open({path!r}, "a") as f:
@@ -59,9 +59,9 @@ def test_default_count(x):
 '''
 
 
-@pytest.mark.parametrize("profile, counted, default", [(["--hypothesis-profile=fast"], 20, 10), ([], 400, 100)])
+@pytest.mark.parametrize("profile, counted, default", [(["--hypothesis-profile=fast"], 20, 10), ([], 1000, 100)])
 def test_the_fast_profile_lowers_a_tests_own_count(tmp_path, profile, counted, default):
-    """A property asking for 400 examples runs 20 under the fast profile and all 400 without it."""
+    """A property asking for 1000 examples runs 20 under the fast profile and all 1000 without it."""
     log, log2 = tmp_path / "calls", tmp_path / "calls_default"
     (tmp_path / "test_counting.py").write_text(COUNTING.format(path=str(log), path2=str(log2)))
     env = {"PYTHONPATH": str(ROOT / "tests"), "PATH": "/usr/bin:/bin"}
