@@ -66,6 +66,9 @@ SLOW_TESTS = {
     ("test_plant.py", "test_hover_at_trim_stays_put"),
     ("test_plant.py", "test_rk4_is_fourth_order_and_short_last_step"),
     ("test_flightlog.py", "test_rows_come_back_exactly_and_the_report_draws_them"),
+    # the checks of this selection itself: pytest in subprocesses (make test runs them)
+    ("test_test_selection.py", "test_every_real_time_module_is_slow"),
+    ("test_test_selection.py", "test_the_fast_profile_lowers_a_tests_own_count"),
 }
 
 #: the hypothesis profile `make test-fast` selects (--hypothesis-profile=fast)
