@@ -75,6 +75,19 @@ def test_completed_mission_with_a_measured_landing_is_ok():
     assert r.mode == "done" and code is ExitCode.OK and text.startswith("mission completed and landed")
 
 
+def test_the_landing_is_judged_as_the_loop_ended_not_after_its_cleanup():
+    """A real loop (fake clock) that lands; then 0.2 s pass before the outcome is asked (the
+    collector's full pass after the loop, measured 60-120 ms, or a slow log write) while the
+    vehicle's links are quiet: still OK, judged on the samples as the loop ended."""
+    clock = Clock()
+    r, *_ = make_runner(clock=clock)
+    r.run(8.0, priority=False)
+    assert r.mode == "done" and r.ended_at == clock.t
+    clock.t += 0.2
+    code, text = app.outcome(r)
+    assert code is ExitCode.OK, text
+
+
 def test_failsafe_that_lands_is_failsafe_landed():
     r, ap, mc, sv = make_runner(duration_s=10.0)
     t = fly_for(r, 1.0)

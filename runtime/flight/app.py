@@ -148,7 +148,10 @@ def outcome(runner) -> tuple[ExitCode, str]:
     """The ExitCode of a flight whose loop ended, and a sentence saying why (module docstring)."""
     if runner.mode == "idle":
         return ExitCode.LINK_FAILED, f"the links never came up ({_link_ages(runner)}); nothing flew"
-    measured, where = landing_confirmed(runner, runner.clock())
+    # judged as the loop ended: after it the collector's full pass and the log take their time,
+    # while the vehicle's links may already be quiet (a SITL vehicle stops after its touch-down)
+    ended = getattr(runner, "ended_at", None)
+    measured, where = landing_confirmed(runner, runner.clock() if ended is None else ended)
     landed = runner.landed_confirmed and measured     # the loop saw the touch-down; the last samples agree
     cause = _failure(runner)
     if runner.mode == "done" and landed:

@@ -163,6 +163,7 @@ class Runner:
         self.priority = None
         self.timing = {"overruns": 0, "skipped_periods": 0, "worst_period_s": 0.0, "synced_cycles": 0}
         self.t0 = None                      # monotonic time the mission started
+        self.ended_at = None                # monotonic time the loop ended (outcome judges the samples then)
         self.landing_from = None            # (t, position (3,)) where a landing began
         self.held_position = None           # position held by the blind landing
         self.T_cmd = np.full(4, params["m"] * params["g"] / 4.0)
@@ -218,6 +219,7 @@ class Runner:
             k = self._next_cycle(start, k + 1, end)
             collector.young(start + k * self.dt - self.clock())
             cycles += 1
+        self.ended_at = self.clock()          # what comes after (a full collection, the log) is not the flight's
         tm = self.timing
         tm.update(collector.stats)
         tm["worst_period_s"] = float(max(self.periods, default=0.0))
