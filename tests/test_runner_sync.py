@@ -5,6 +5,7 @@ import gc
 
 import numpy as np
 import pytest
+from test_fly_outcomes import Clock
 from test_runner import FakeAutopilot, runner
 
 from tiltmrac.runtime.core import gc_policy
@@ -12,19 +13,6 @@ from tiltmrac.runtime.flight.autopilot import AttitudeSample
 from tiltmrac.runtime.flight.runner import SYNC_SLEW, SYNC_WINDOW
 
 pytestmark = pytest.mark.filterwarnings("ignore::tiltmrac.runtime.params.ParameterWarning")
-
-
-class Clock:
-    """A monotonic clock whose sleeps pass instantly."""
-
-    def __init__(self):
-        self.t = 0.0
-
-    def __call__(self):
-        return self.t
-
-    def sleep(self, s):
-        self.t += max(s, 0.0)
 
 
 class StreamingAutopilot(FakeAutopilot):
