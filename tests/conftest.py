@@ -66,6 +66,17 @@ SLOW_TESTS = {
     ("test_plant.py", "test_hover_at_trim_stays_put"),
     ("test_plant.py", "test_rk4_is_fourth_order_and_short_last_step"),
     ("test_flightlog.py", "test_rows_come_back_exactly_and_the_report_draws_them"),
+    # a 3 s sitl + fly flight in real time
+    ("test_flight_metrics.py", "test_real_flight_metrics_are_not_null"),
+    # the C interface's declaration changed in a scratch copy: regenerated and compiled (gcc, g++)
+    ("test_interface.py", "test_a_changed_field_follows_into_the_struct_the_binding_and_the_stubs"),
+    ("test_interface.py", "test_editing_one_template_or_module_rehashes_only_its_own_files"),
+    # the mutation harness on scratch copies of the tree (make mutants is its real use)
+    ("test_mutants_harness.py", "test_readme_mutants_example_runs_as_written"),
+    ("test_mutants_harness.py", "test_a_known_bug_is_killed_in_a_scratch_copy"),
+    ("test_mutants_harness.py", "test_a_harmless_edit_survives_and_fails_the_run"),
+    # a writer process killed with SIGKILL at real-time moments of its stream
+    ("test_flightlog.py", "test_kill_9_loses_at_most_the_last_100_ms"),
     # the checks of this selection itself: pytest in subprocesses (make test runs them)
     ("test_test_selection.py", "test_every_real_time_module_is_slow"),
     ("test_test_selection.py", "test_the_fast_profile_lowers_a_tests_own_count"),
