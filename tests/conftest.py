@@ -77,6 +77,8 @@ SLOW_TESTS = {
     ("test_mutants_harness.py", "test_a_harmless_edit_survives_and_fails_the_run"),
     # a writer process killed with SIGKILL at real-time moments of its stream
     ("test_flightlog.py", "test_kill_9_loses_at_most_the_last_100_ms"),
+    # a barrier-study cell flown through an in-process Dask client
+    ("test_barrier.py", "test_a_study_cell_flies_into_a_fresh_directory_and_a_rerun_resumes"),
     # the checks of this selection itself: pytest in subprocesses (make test runs them)
     ("test_test_selection.py", "test_every_real_time_module_is_slow"),
     ("test_test_selection.py", "test_the_fast_profile_lowers_a_tests_own_count"),

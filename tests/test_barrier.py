@@ -162,3 +162,24 @@ def test_translational_adaptation_carries_a_small_share_of_the_pull():
     assert 0.05 < ax["x"]["w_rms_taut"] / s["pull_rms"] < 0.35
     assert ax["y"]["ratio"] < 0.05 and ax["z"]["ratio"] < 0.1
     assert ax["pitch"]["ratio"] > 1.0
+
+
+def test_a_study_cell_flies_into_a_fresh_directory_and_a_rerun_resumes(tmp_path, monkeypatch):
+    """``make barrier-study`` from a fresh clone: a cell's campaign directory is created, checked
+    and flown (it was refused, "exists and holds no campaign", because parts/ was made before the
+    check); a rerun flies nothing; a directory holding something else is still refused."""
+    from dask.distributed import Client
+
+    from tiltmrac.runtime.campaign import barrier_study as B
+    from tiltmrac.runtime.campaign.driver import CampaignError, finished_runs
+
+    monkeypatch.chdir(ROOT)
+    cell = (B.cell_dir(tmp_path, "1_12", 185.5), B.SCENARIOS["1_12"], ["duration_s=1.0"], ["pd"])
+    with Client(processes=False, n_workers=1, threads_per_worker=1, dashboard_address=None) as client:
+        B.fly_cells([cell], 1, client)
+        assert finished_runs(cell[0]) == {0} and (cell[0] / "campaign.json").exists()
+        B.fly_cells([cell], 1, client)                      # resumes: nothing left to fly
+        foreign = tmp_path / "foreign"
+        (foreign / "a_run").mkdir(parents=True)
+        with pytest.raises(CampaignError, match="holds no campaign"):
+            B.fly_cells([(foreign,) + cell[1:]], 1, client)

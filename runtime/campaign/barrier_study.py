@@ -115,9 +115,10 @@ def fly_cells(cells: list, n: int, client) -> None:
 
     futures, metas = {}, {}
     for d, path, sets, laws in cells:
-        (d / "parts").mkdir(parents=True, exist_ok=True)
         metas[d] = campaign_meta(path, n=n, laws=laws, vary=list(VARY), seed=SEED, base_overrides=sets)
-        check_or_write_meta(d, metas[d])
+        d.mkdir(parents=True, exist_ok=True)
+        check_or_write_meta(d, metas[d])            # before parts/: a cell holding files but no campaign is refused
+        (d / "parts").mkdir(exist_ok=True)
         done = finished_runs(d)
         for k in range(n):
             if k not in done:
