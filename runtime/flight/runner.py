@@ -80,10 +80,10 @@ import tiltmrac
 from tiltmrac import kernels
 
 from ..core.geometry import SPIN_SIGNS
+from ..core.gc_policy import paused_collector
 from ..core.realtime import raise_priority, restore_scheduling, scheduling
 from .config import ERROR_BITS
 from .flightlog import MODES
-from ..core.gc_policy import paused_collector
 
 MODE = MODES                        # the state machine's codes in the log's ``mode`` column
 FAILSAFE = {"MOCAP_STALE": 1, "HEARTBEAT_LOST": 2, "ATTITUDE_STALE": 4, "SERVO_ERROR": 8, "CONTROLLER": 16}
