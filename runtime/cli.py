@@ -165,7 +165,9 @@ def _parser():
     v = sub.add_parser("sitl", help="the simulated vehicle behind the real protocols, in real time")
     v.add_argument("scenario", metavar="SCENARIO", help="scenario file (TOML)")
     v.add_argument("--duration", type=float, help="s of wall time (default: the scenario's duration_s)")
-    v.add_argument("--autopilot", default="udpout:127.0.0.1:14550", metavar="URL")
+    v.add_argument("--autopilot", default="udpout:127.0.0.1:14550", metavar="URL",
+                   help="udpout:HOST:PORT (fly's autopilot.url udpin:...), or pty:PATH: a serial port at PATH "
+                        "(fly's autopilot.url serial:PATH)")
     v.add_argument("--mocap", default="udpout:127.0.0.1:14551", metavar="URL")
     v.add_argument("--servo-link", default="/tmp/tiltmrac-servos", metavar="PATH",
                    help="symlink to the servos' pseudo-terminal")
@@ -306,11 +308,18 @@ def _fly(args):
 def _sitl(args):
     from .sitl import app
 
+    from .link.mavlink_link import parse_url
+
     for text in args.fault:
         try:
             app.parse_fault(text)
         except ValueError as err:
             raise CommandError(str(err)) from None
+    for option, url in (("--autopilot", args.autopilot), ("--mocap", args.mocap)):
+        try:
+            parse_url(url)
+        except ValueError as err:
+            raise CommandError(f"{option}: {err}") from None
     with _staged_truth(args.truth, args.force) as truth:
         summary = app.run(args.scenario, overrides=args.overrides, duration=args.duration,
                           autopilot_url=args.autopilot, mocap_url=args.mocap, servo_link=args.servo_link,

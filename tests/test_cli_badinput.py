@@ -260,3 +260,20 @@ def test_sitl_with_a_bad_signing_key_is_bad_input(tmp_path):
     code, _, err = run_main(["sitl", PAPER, "--signing-key", key, "--servo-link", tmp_path / "servos",
                              "--duration", "1"])
     assert_one_line_error(code, err, str(key), "300 bytes")
+
+
+@pytest.mark.parametrize("option, url, why", [("--autopilot", "pty:", "no path"),
+                                              ("--autopilot", "tcp:127.0.0.1:5760", "expected udpin"),
+                                              ("--mocap", "udpout:x", "expected udpin")])
+def test_sitl_with_a_bad_link_url_is_bad_input(tmp_path, option, url, why):
+    code, _, err = run_main(["sitl", PAPER, option, url, "--servo-link", tmp_path / "servos", "--duration", "1"])
+    assert_one_line_error(code, err, option, why)
+
+
+def test_sitl_never_replaces_a_file_with_its_serial_port(tmp_path):
+    keep = tmp_path / "keep"
+    keep.write_text("x")
+    code, _, err = run_main(["sitl", PAPER, "--autopilot", f"pty:{keep}", "--servo-link", tmp_path / "servos",
+                             "--duration", "1"])
+    assert_one_line_error(code, err, str(keep), "not a symlink")
+    assert keep.read_text() == "x"

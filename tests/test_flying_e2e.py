@@ -38,12 +38,14 @@ def free_port():
 class Sitl:
     """tiltmrac sitl in a subprocess on fresh ports and a fresh pty link."""
 
-    def __init__(self, tmp, duration, faults=(), overrides=(), signing_key=None):
+    def __init__(self, tmp, duration, faults=(), overrides=(), signing_key=None, serial=False):
         self.ap_port, self.mc_port = free_port(), free_port()
         self.link = str(tmp / "servos")
         self.truth = str(tmp / "truth.npz")
+        self.serial = str(tmp / "autopilot") if serial else None    # the autopilot's port: a pty linked here
+        ap_url = f"pty:{self.serial}" if serial else f"udpout:127.0.0.1:{self.ap_port}"
         cmd = [sys.executable, "-m", "tiltmrac.runtime.cli", "sitl", SCENARIO, "--duration", str(duration),
-               "--autopilot", f"udpout:127.0.0.1:{self.ap_port}", "--mocap", f"udpout:127.0.0.1:{self.mc_port}",
+               "--autopilot", ap_url, "--mocap", f"udpout:127.0.0.1:{self.mc_port}",
                "--servo-link", self.link, "--truth", self.truth]
         for f in faults:
             cmd += ["--fault", f]
@@ -56,9 +58,13 @@ class Sitl:
         self.deadline = time.monotonic() + duration + 30.0
         line = self.proc.stdout.readline()
         assert "servos on" in line, (line, self.proc.stderr.read() if self.proc.poll() is not None else "")
+        if serial:
+            line = self.proc.stdout.readline()
+            assert "autopilot's serial port at" in line, line
 
     def fly_overrides(self, law="crmrac", duration_s=None):
-        out = [f'autopilot.url="udpin:127.0.0.1:{self.ap_port}"', f'mocap.url="udpin:127.0.0.1:{self.mc_port}"',
+        ap_url = f"serial:{self.serial}" if self.serial else f"udpin:127.0.0.1:{self.ap_port}"
+        out = [f'autopilot.url="{ap_url}"', f'mocap.url="udpin:127.0.0.1:{self.mc_port}"',
                f'servos.port="{self.link}"', f'law="{law}"']
         if duration_s is not None:
             out.append(f"duration_s={duration_s}")
@@ -285,6 +291,25 @@ def test_autopilot_link_closed_mid_flight(sitl_factory, tmp_path):
     assert summary["failsafe_bits"] & (2 | 4) and summary["final_mode"] == "done"
     assert 3.0 < c["t"][c["mode"] >= 1][-1] < 4.0
     assert not log.completed
+
+
+def test_a_flight_over_the_autopilots_serial_port(sitl_factory, tmp_path):
+    """PX4 <= 1.13 over USB: the SITL's autopilot on a pty (pty:PATH), fly on serial:PATH at 921600 baud.
+    10 s of the mission (take-off and hover) complete and land, at the loop's rate, with nothing rejected."""
+    sitl = sitl_factory(16.0, serial=True)
+    out = tmp_path / "flight"
+    summary = app.fly(CONFIG, sitl.fly_overrides(duration_s=10.0), out=str(out), print_fn=lambda *a: None)
+    sitl_summary, _ = sitl.finish()
+    log, _ = read_run(out)
+    c = {**log.columns, **log.extra}
+    fl = flying_rows(c)
+    assert fl.sum() > 10.0 * 150 * 0.95
+    pos = np.column_stack([c[f"q_{a}"] - c[f"q_ref_{a}"] for a in "xyz"])[fl]
+    assert norms(c["t"][fl], pos)[1] < 0.3
+    assert summary["final_mode"] == "done" and summary["failsafe_bits"] == 0 and log.completed
+    assert 145.0 < summary["rate_hz"] < 155.0
+    assert sitl_summary["outcome"] == "landed"
+    assert summary["rejected_packets"] == 0, summary["rejected"]
 
 
 def test_signed_links_ignore_and_log_unsigned_and_foreign_packets(sitl_factory, tmp_path):

@@ -270,7 +270,7 @@ def test_non_loopback_address_is_refused_without_allow_remote(url):
         open_link(url, source_system=245, source_component=191, allowed=[AUTOPILOT])
 
 
-@pytest.mark.parametrize("url", ["serial:/dev/ttyACM0", "udp:127.0.0.1:14550", "udpin:127.0.0.1", "udpin::14550"])
+@pytest.mark.parametrize("url", ["serial:", "udp:127.0.0.1:14550", "udpin:127.0.0.1", "udpin::14550"])
 def test_malformed_urls_are_refused(url):
     with pytest.raises(ValueError):
         open_link(url, source_system=245, source_component=191, allowed=[AUTOPILOT])

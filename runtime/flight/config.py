@@ -18,7 +18,7 @@
 ``--set section.key=value`` overrides a key (a TOML value), as for scenarios.
 Everything is checked at load, before a link opens: types, finite numbers, ranges,
 the link urls (runtime/link/mavlink_link.py's parse_url: scheme, host, port, loopback
-unless allow_remote), the MAVLink ids, and the signing key file (load_signing_key: it
+unless allow_remote; a serial autopilot's tty exists), the MAVLink ids, and the signing key file (load_signing_key: it
 exists, holds 32 bytes, is private); every error names the file and the dotted key.
 Nothing here imports sympy or casadi.
 """
@@ -131,6 +131,18 @@ def _check_values(c, src):
         bad("servos.port", "must name the serial port (a path)")
 
 
+def _check_tty(section, ep, url, src):
+    """A serial url: only the autopilot's, a tty the companion opens (pty: is the SITL's end), present."""
+    if section != "autopilot":
+        raise FlyConfigError(f"{section}.url", f"{url!r}: motion capture comes over UDP (udpin:HOST:PORT)", src)
+    if ep.mode == "pty":
+        raise FlyConfigError(f"{section}.url", f"{url!r}: pty: makes a pseudo-terminal (the SITL vehicle's end); "
+                             f"fly opens it as serial:{ep.path}", src)
+    if not os.path.exists(ep.path):
+        raise FlyConfigError(f"{section}.url", f"{url!r}: no such device {ep.path!r} (is the autopilot plugged in?)",
+                             src)
+
+
 def _check_links(c, src):
     """The urls parse and stay on loopback unless allowed; signing is consistent and its key loads."""
     from ..link.mavlink_link import load_signing_key, parse_url
@@ -141,6 +153,9 @@ def _check_links(c, src):
             ep = parse_url(c[section]["url"])
         except ValueError as err:
             raise FlyConfigError(f"{section}.url", str(err), src) from None
+        if ep.stream:
+            _check_tty(section, ep, c[section]["url"], src)
+            continue
         if not ipaddress.ip_address(ep.host).is_loopback and not sec["allow_remote"]:
             raise FlyConfigError(f"{section}.url", f"{c[section]['url']!r} is not a loopback address; "
                                  "set security.allow_remote = true to use a network interface", src)

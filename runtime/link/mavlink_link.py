@@ -37,8 +37,17 @@ A real sender (pymavlink, mavlink-router) puts whole packets in each datagram.
 Transport: ``udpin:HOST:PORT`` binds HOST (a loopback address unless ``allow_remote``)
 and replies to the last peer whose packet was accepted; ``udpout:HOST:PORT`` connects a
 socket to HOST:PORT, so the kernel drops datagrams from anyone else. PORT 0 binds an
-ephemeral port (``link.address`` tells which). IPv4 only; a serial autopilot is reached
-through a UDP bridge on loopback (e.g. mavlink-router).
+ephemeral port (``link.address`` tells which). IPv4 only.
+
+Serial (a Pixhawk's USB or TELEM port, the link of PX4 <= 1.13 airframes):
+``serial:PATH[:BAUD]`` opens the tty PATH (BAUD default ``SERIAL_BAUD``, PX4's companion rate)
+raw and exclusive. A serial line is a byte stream, not datagrams: a packet may arrive in
+pieces over several polls, so the parser keeps a partial packet for the next read and
+nothing is screened on its header (``screen`` is for datagrams); bytes that are not
+MAVLink are rejected by the parser (``bad_data``) and it resynchronizes on the next start
+byte. ``pty:PATH`` is the other end, for the SITL vehicle: it makes a pseudo-terminal, sets
+it raw and links its slave at PATH, where ``serial:PATH`` opens it as it would the
+autopilot's port (``tiltmrac sitl --autopilot pty:PATH``).
 
 Where this departs from pymavlink's own ``mavutil`` (and why): it uses the v20 common
 dialect module directly (``mavutil`` picks the dialect and MAVLink 1/2 from environment
@@ -64,6 +73,7 @@ import socket
 import stat
 import struct
 import time
+import tty
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Callable, Iterable
@@ -86,6 +96,13 @@ POLL_BUDGET_S = 1e-3
 #: packets in a flood but hand them over later than that; the kernel's default holds 256.
 RCVBUF_BYTES = 256 << 10
 UDP_MAX = 65535
+#: The companion link's baud rate on PX4's serial ports (SER_TEL2_BAUD / the USB CDC default).
+SERIAL_BAUD = 921600
+#: Bytes one read of a serial stream takes at most (a poll reads until empty, within its budget).
+STREAM_CHUNK = 4096
+#: s a send waits for a full tty buffer to drain before it drops the rest of the packet.
+STREAM_WRITE_WAIT_S = 2e-3
+SCHEMES = ("udpin", "udpout", "serial", "pty")
 _CRC_BYTES = 2                          # the checksum after each packet's payload (pymavlink names no constant)
 _EPOCH_2015 = 1420070400                # MAVLink signing timestamps count 10 us from 2015-01-01 UTC
 _UNKNOWN_SRC = (-1, -1)
@@ -174,19 +191,29 @@ class _SecureMAVLink(mavlink.MAVLink):
 
 @dataclass(frozen=True)
 class Endpoint:
-    """A parsed link url: mode "udpin" (bind) or "udpout" (connect), IPv4 host, port."""
+    """A parsed link url: mode "udpin" (bind) or "udpout" (connect) with an IPv4 host and port, or
+    "serial" (open a tty) / "pty" (make one) with a path and a baud rate."""
     mode: str
-    host: str
-    port: int
+    host: str = ""
+    port: int = 0
+    path: str = ""
+    baud: int = 0
+
+    @property
+    def stream(self) -> bool:
+        """True for a byte stream (serial, pty), False for datagrams (udp)."""
+        return self.mode in ("serial", "pty")
 
 
 def parse_url(url: str) -> Endpoint:
-    """``udpin:HOST:PORT`` or ``udpout:HOST:PORT`` -> Endpoint (HOST resolved to IPv4)."""
+    """``udpin:HOST:PORT``, ``udpout:HOST:PORT`` (HOST resolved to IPv4), ``serial:PATH[:BAUD]`` or
+    ``pty:PATH`` -> Endpoint; raises ValueError naming the url and what is wrong."""
     scheme, sep, rest = url.partition(":")
+    if scheme in ("serial", "pty"):
+        return _parse_tty_url(url, scheme, rest)
     host, sep2, port = rest.rpartition(":")
     if scheme not in ("udpin", "udpout") or not sep or not sep2:
-        raise ValueError(f"link url {url!r}: expected udpin:HOST:PORT or udpout:HOST:PORT "
-                         "(a serial autopilot goes through a UDP bridge on loopback)")
+        raise ValueError(f"link url {url!r}: expected udpin:HOST:PORT, udpout:HOST:PORT or serial:PATH[:BAUD]")
     if not host:
         raise ValueError(f"link url {url!r}: no host; name the address to bind or reach (127.0.0.1)")
     try:
@@ -200,6 +227,22 @@ def parse_url(url: str) -> Endpoint:
     except socket.gaierror as err:
         raise ValueError(f"link url {url!r}: cannot resolve {host!r} ({err})") from None
     return Endpoint(scheme, addr, port_n)
+
+
+def _parse_tty_url(url: str, scheme: str, rest: str) -> Endpoint:
+    """``serial:PATH[:BAUD]`` / ``pty:PATH`` -> Endpoint (a BAUD is digits after the path's last colon)."""
+    path, sep, baud = rest.rpartition(":")
+    if not sep or not baud.isdigit():
+        path, baud = rest, ""
+    if not path:
+        example = f"serial:/dev/ttyACM0:{SERIAL_BAUD}" if scheme == "serial" else "pty:/tmp/tiltmrac-autopilot"
+        raise ValueError(f"link url {url!r}: no path; name the tty ({example})")
+    if scheme == "pty" and baud:
+        raise ValueError(f"link url {url!r}: a pty has no baud rate; use pty:PATH")
+    rate = int(baud) if baud else SERIAL_BAUD
+    if not 1 <= rate <= 10_000_000:
+        raise ValueError(f"link url {url!r}: baud {rate} out of range")
+    return Endpoint(scheme, path=path, baud=rate)
 
 
 class _UdpTransport:
@@ -269,14 +312,111 @@ class _UdpTransport:
                 raise
             self.unsent += 1
 
+    def fileno(self) -> int:
+        return self.sock.fileno()
+
     def close(self) -> None:
         self.sock.close()
+
+
+class _StreamTransport:
+    """A raw, non-blocking tty: the companion's serial port (serial:) or a pty this end makes (pty:).
+
+    serial: opened with pyserial (baud, 8N1, raw, exclusive). pty: ``os.openpty()``, the slave set raw
+    and held open (so reads of the master never fail while no client has it open) and linked at the
+    path; the link is removed on close. Reads and writes go to the file descriptor directly.
+    """
+
+    def __init__(self, ep: Endpoint):
+        self.mode, self.path = ep.mode, ep.path
+        self._serial = self._slave = None
+        self._link: str | None = None
+        self.unsent = 0                              # packets dropped (or cut) at a full tty buffer
+        self.read_errors = 0                         # reads that failed (a device that went away)
+        if ep.mode == "serial":
+            self.fd = self._open_serial(ep)
+        else:
+            self.fd = self._open_pty(ep.path)
+        os.set_blocking(self.fd, False)
+        os.set_inheritable(self.fd, False)
+
+    def _open_serial(self, ep: Endpoint) -> int:
+        import serial                                # pyserial; only a serial link needs it
+
+        try:
+            self._serial = serial.Serial(ep.path, ep.baud, timeout=0, write_timeout=0, exclusive=True)
+        except (serial.SerialException, ValueError) as err:
+            raise OSError(f"serial:{ep.path}: cannot open ({err})") from None
+        return self._serial.fileno()                 # pyserial owns the fd: closed with its object
+
+    def _open_pty(self, path: str) -> int:
+        if os.path.lexists(path) and not os.path.islink(path):
+            raise FileExistsError(f"pty:{path}: exists and is not a symlink; not replacing it")
+        master, slave = os.openpty()
+        tty.setraw(slave)
+        self._slave = slave
+        if os.path.islink(path):
+            os.unlink(path)                          # a stale link of an earlier run
+        os.symlink(os.ttyname(slave), path)
+        self._link = path
+        return master
+
+    def new_drops(self) -> int:
+        """0: a tty has no kernel-side filter or datagram queue to drop from."""
+        return 0
+
+    @property
+    def address(self) -> tuple:
+        """(path, 0): the tty's path (a pty's link)."""
+        return (self.path, 0)
+
+    def fileno(self) -> int:
+        return self.fd
+
+    def recv(self) -> tuple[bytes, None] | None:
+        """The bytes waiting (up to STREAM_CHUNK), or None when nothing waits."""
+        try:
+            data = os.read(self.fd, STREAM_CHUNK)
+        except (BlockingIOError, InterruptedError):
+            return None
+        except OSError:                              # EIO: the device went away; liveness tells the loop
+            self.read_errors += 1
+            return None
+        return (data, None) if data else None
+
+    def note_peer(self, addr) -> None:
+        """Nothing to remember: a tty has one peer."""
+
+    def write(self, buf: bytes) -> None:
+        """Write one packet; a tty buffer that stays full for STREAM_WRITE_WAIT_S drops the rest (unsent)."""
+        view, t_end = memoryview(buf), time.monotonic() + STREAM_WRITE_WAIT_S
+        while view:
+            try:
+                view = view[os.write(self.fd, view):]
+            except (BlockingIOError, InterruptedError):
+                left = t_end - time.monotonic()
+                if left <= 0 or not select.select([], [self.fd], [], left)[1]:
+                    self.unsent += 1
+                    return
+            except OSError:
+                self.unsent += 1
+                return
+
+    def close(self) -> None:
+        if self._serial is not None:
+            self._serial.close()
+        else:
+            os.close(self.fd)
+        if self._slave is not None:
+            os.close(self._slave)
+        if self._link is not None and os.path.islink(self._link):
+            os.unlink(self._link)
 
 
 class MavlinkLink:
     """One MAVLink 2 link (see the module docstring); build it with open_link()."""
 
-    def __init__(self, transport: _UdpTransport, mav: _SecureMAVLink, allowed: Iterable[tuple],
+    def __init__(self, transport: _UdpTransport | _StreamTransport, mav: _SecureMAVLink, allowed: Iterable[tuple],
                  require_signing: bool, on_reject: RejectCallback | None):
         self.transport = transport
         self.mav = mav
@@ -330,7 +470,7 @@ class MavlinkLink:
 
     def wait_readable(self, timeout_s: float) -> bool:
         """Wait up to timeout_s (s) for a datagram on the socket; whether one is waiting."""
-        readable, _, _ = select.select([self.transport.sock], [], [], max(timeout_s, 0.0))
+        readable, _, _ = select.select([self.transport.fileno()], [], [], max(timeout_s, 0.0))
         return bool(readable)
 
     def send(self, msg) -> None:
@@ -349,7 +489,10 @@ class MavlinkLink:
 
     # ------------------------------------------------------------------ parsing
     def _take_datagram(self, data: bytes) -> list:
-        """The accepted messages of one datagram: screened on its header bytes, then parsed."""
+        """The accepted messages of one datagram (screened on its header bytes, then parsed), or of
+        the bytes a stream gave (parsed; a partial packet waits for the next read)."""
+        if isinstance(self.transport, _StreamTransport):
+            return self._parse_bytes(data)
         verdict = screen(data, self.allowed)
         if verdict is None:
             return self._parse_datagram(data)
@@ -361,6 +504,14 @@ class MavlinkLink:
 
     def _parse_datagram(self, data: bytes) -> list:
         """The accepted messages of one datagram (a datagram never continues into the next)."""
+        accepted = self._parse_bytes(data)
+        if self.mav.buf_len() > 0:                    # a packet cut short by the datagram's end
+            self._reject_raw("bad_data", bytes(self.mav.buf[self.mav.buf_index:]))
+            self._reset_parser()
+        return accepted
+
+    def _parse_bytes(self, data: bytes) -> list:
+        """The accepted messages that data completes (what is left of a packet stays in the parser)."""
         accepted = []
         m = self.mav.parse_char(data)
         while m is not None:
@@ -370,9 +521,6 @@ class MavlinkLink:
             else:
                 self._reject(reason, m)
             m = self.mav.parse_char(b"")
-        if self.mav.buf_len() > 0:                    # a packet cut short by the datagram's end
-            self._reject_raw("bad_data", bytes(self.mav.buf[self.mav.buf_index:]))
-            self._reset_parser()
         return accepted
 
     def _verdict(self, m) -> str | None:
@@ -461,7 +609,8 @@ def open_link(url: str, *, source_system: int, source_component: int, allowed: I
               allow_remote: bool = False, link_id: int = 0) -> MavlinkLink:
     """Open a MAVLink 2 link (see the module docstring).
 
-    url: ``udpin:HOST:PORT`` or ``udpout:HOST:PORT``. source_system / source_component:
+    url: ``udpin:HOST:PORT``, ``udpout:HOST:PORT``, ``serial:PATH[:BAUD]`` or ``pty:PATH``
+    (the module docstring's Transport). source_system / source_component:
     this end's ids (1..255 / 0..255). allowed: the (system, component) pairs whose packets
     are accepted. signing_key: None, 32 bytes, or the path of a key file
     (load_signing_key); with a key every packet sent is signed and every signed packet
@@ -476,7 +625,8 @@ def open_link(url: str, *, source_system: int, source_component: int, allowed: I
     key = _resolve_key(signing_key)
     if require_signing and key is None:
         raise ValueError("require_signing needs a signing_key")
-    transport = _UdpTransport(parse_url(url), allow_remote)
+    ep = parse_url(url)
+    transport = _StreamTransport(ep) if ep.stream else _UdpTransport(ep, allow_remote)
     mav = _SecureMAVLink(transport, int(source_system), int(source_component))
     if key is not None:
         mav.signing.secret_key = key

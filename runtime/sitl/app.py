@@ -124,7 +124,7 @@ def run(scenario_path, *, overrides=(), duration=None, autopilot_url=DEFAULTS["a
         mocap_url=DEFAULTS["mocap"], servo_link=DEFAULTS["servo_link"], truth=None, faults=(),
         signing_key=None, print_fn=print) -> dict:
     """Run the SITL vehicle; returns a summary (periods, failure, faults applied)."""
-    from ..link.mavlink_link import load_signing_key, open_link
+    from ..link.mavlink_link import load_signing_key, open_link, parse_url
     from .autopilot import VirtualAutopilot
     from .mocap import VirtualGroundStation
     from .servos import VirtualServoBus
@@ -142,6 +142,9 @@ def run(scenario_path, *, overrides=(), duration=None, autopilot_url=DEFAULTS["a
     servos = VirtualServoBus().start(link=servo_link)
     autopilot, ground = VirtualAutopilot(ap_link), VirtualGroundStation(gs_link)
     print_fn(f"sitl: servos on {servos.port}" + (f" (linked at {servo_link})" if servo_link else ""), flush=True)
+    ap_end = parse_url(autopilot_url)
+    if ap_end.mode == "pty":                         # a serial port: fly's autopilot.url is serial:PATH
+        print_fn(f"sitl: autopilot's serial port at {ap_end.path}", flush=True)
     try:
         vehicle = SitlVehicle(scenario, autopilot, ground, servos)
         plan = Faults([parse_fault(f) if isinstance(f, str) else f for f in faults], vehicle, autopilot,
