@@ -38,6 +38,6 @@ tr_kernel_module(tr_kernels_f32 kernels_f32 TR_REAL_FLOAT)
 install(FILES ${CMAKE_SOURCE_DIR}/generated/kernels.pyi ${CMAKE_SOURCE_DIR}/generated/kernels_f32.pyi DESTINATION tiltmrac)
 # the C interface's field lists as Python data (derive/interface.py): tiltmrac.interface
 install(FILES ${CMAKE_SOURCE_DIR}/generated/interface.py DESTINATION tiltmrac)
-# The package's own __init__: scikit-build-core maps folders by their last name,
-# so the top-level tiltmrac/__init__.py is installed from runtime/package_init.py.
+# The package's own __init__: scikit-build-core maps folders by their last name (and a file only
+# to the same name), so the top-level tiltmrac/__init__.py is installed from runtime/package_init.py.
 install(FILES ${CMAKE_SOURCE_DIR}/runtime/package_init.py DESTINATION tiltmrac RENAME __init__.py)

@@ -10,6 +10,9 @@ class Controller:
     """The control step of the paper's Fig. 2 (cpp/tr_controller.c); params from tiltmrac.runtime.params.load."""
     def __init__(self, params: dict) -> None: ...
     def step(self, t: float, meas: Measurement, ref: Reference) -> Command: ...
-    theta_hat: Array  # (39, 6), a copy
-    P: Array          # (12, 12)
-    steps: int
+    @property
+    def theta_hat(self) -> Array: ...  # (39, 6), a copy
+    @property
+    def P(self) -> Array: ...          # (12, 12)
+    @property
+    def steps(self) -> int: ...

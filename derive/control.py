@@ -12,8 +12,7 @@ from __future__ import annotations
 import sympy as sp
 
 from .dynamics import forcing, mass_matrix
-from .kinematics import (Ry, Rz, body_rates, euler_rates_matrix_dot,
-                         euler_rates_matrix_inv, rotation)
+from .kinematics import Ry, Rz, body_rates, euler_rates_matrix_dot, euler_rates_matrix_inv, rotation
 from .regressor import regressor
 
 

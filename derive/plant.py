@@ -149,7 +149,7 @@ def build_symbolic(drag_on: str = "frame"):
         prop_syms.extend(sp.symbols(f"a{i+1} ad{i+1} add{i+1} W{i+1} Wd{i+1} Wdd{i+1}"))
     q_syms = sp.symbols("q1:7")
     u_syms = sp.symbols("v1:7")
-    stages = [{}, {}, {}]
+    stages: list[dict] = [{}, {}, {}]
     for i in range(4):
         a, ad, add, W, Wd, Wdd = prop_syms[6 * i: 6 * i + 6]
         stages[0][alpha[i].diff(t, 2)] = add

@@ -1,6 +1,6 @@
 # GENERATED FILE - DO NOT EDIT BY HAND. Regenerate: make derive
 # Template: derive/codegen/templates/interface.py.jinja
-# Inputs:   derivation sha256 1f9f2ad870366c05 over derive/interface.py, derive/symbols.py,
+# Inputs:   derivation sha256 8e9ddf923d89a340 over derive/interface.py, derive/symbols.py,
 #           derive/codegen/render_interface.py, derive/codegen/generate.py; sympy 1.14.0, casadi
 #           3.8.2, jinja2 3.1.6
 """The C interface of the control step as Python data: tiltmrac.interface.

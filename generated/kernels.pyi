@@ -1,6 +1,6 @@
 # GENERATED FILE - DO NOT EDIT BY HAND. Regenerate: make derive
 # Template: derive/codegen/templates/kernels.pyi.jinja
-# Inputs:   derivation sha256 dcf8d790397ae8f4 over derive/interface.py, derive/symbols.py,
+# Inputs:   derivation sha256 982ca5934b482b80 over derive/interface.py, derive/symbols.py,
 #           derive/codegen/render_interface.py, derive/codegen/generate.py, cpp/bind_allocation.pyi,
 #           cpp/bind_controller.pyi, cpp/sim/bind_sim.pyi; manifest entries rotation,
 #           euler_rates_matrix, euler_rates_matrix_dot, body_rates, mass_matrix, vehicle_inertia,
@@ -102,6 +102,7 @@ STATUS_ERR_ATTITUDE: int
 STATUS_ERR_ADAPT_STEP: int
 STATUS_ERR_NUMERIC: int
 STATUS_ERROR_MASK: int
+real_bytes: int   # sizeof(casadi_real): 8
 
 class Measurement:
     """Measurements at one sample (tr_meas); arrays are writable views of the C struct."""
@@ -128,17 +129,28 @@ class Reference:
 
 class Command:
     """The command of one step (tr_cmd); owned by the controller and overwritten by the next step."""
-    T: Real         # (4,) N: thrusts, 0 <= T_i <= T_max
-    alpha: Real     # (4,) rad: tilts, |alpha_i| <= alpha_max
-    u: Real         # (5,) [u5, u1, u2, u3, u4] demanded by beta (before saturation)
-    v: Real         # (6,) beta (18)
-    e: Real         # (12,) tracking error [q - q_ref; qdot - qdot_ref] of the step (q_ref with phi_ref)
-    phi_ref: float  # rad: reference roll used in this step
-    h: float        # constraint function (38) at the sample
-    V: float        # barrier Lyapunov function (39) at the sample (0 if h <= 0)
-    dtheta_norm: float  # |Theta_hat - Theta_bar|_{F, Gamma^-1}
-    status: int     # TR_* bits
-    ok: bool
+    @property   # (4,) N: thrusts, 0 <= T_i <= T_max
+    def T(self) -> Real: ...
+    @property   # (4,) rad: tilts, |alpha_i| <= alpha_max
+    def alpha(self) -> Real: ...
+    @property   # (5,) [u5, u1, u2, u3, u4] demanded by beta (before saturation)
+    def u(self) -> Real: ...
+    @property   # (6,) beta (18)
+    def v(self) -> Real: ...
+    @property   # (12,) tracking error [q - q_ref; qdot - qdot_ref] of the step (q_ref with phi_ref)
+    def e(self) -> Real: ...
+    @property   # rad: reference roll used in this step
+    def phi_ref(self) -> float: ...
+    @property   # constraint function (38) at the sample
+    def h(self) -> float: ...
+    @property   # barrier Lyapunov function (39) at the sample (0 if h <= 0)
+    def V(self) -> float: ...
+    @property   # |Theta_hat - Theta_bar|_{F, Gamma^-1}
+    def dtheta_norm(self) -> float: ...
+    @property   # TR_* bits
+    def status(self) -> int: ...
+    @property
+    def ok(self) -> bool: ...
     def flags(self) -> list[str]: ...
     def copy(self) -> "Command": ...
 
@@ -168,9 +180,12 @@ class Controller:
     """The control step of the paper's Fig. 2 (cpp/tr_controller.c); params from tiltmrac.runtime.params.load."""
     def __init__(self, params: dict) -> None: ...
     def step(self, t: float, meas: Measurement, ref: Reference) -> Command: ...
-    theta_hat: Array  # (39, 6), a copy
-    P: Array          # (12, 12)
-    steps: int
+    @property
+    def theta_hat(self) -> Array: ...  # (39, 6), a copy
+    @property
+    def P(self) -> Array: ...          # (12, 12)
+    @property
+    def steps(self) -> int: ...
 
 # cpp/sim/bind_sim.pyi
 class Flight:
@@ -180,13 +195,20 @@ class Flight:
     ref: (n, 15) reference rows of the control steps.
     """
     COLUMNS: tuple[str, ...]   # the 65 log columns
+    MAX_STEPS: int             # TR_SIM_MAX_STEPS: the most control steps one flight runs
+    MAX_DELAY_PERIODS: int     # TR_SIM_MAX_DELAY_PERIODS: the longest mocap delay, in mocap periods
     def __init__(self, config: dict, params: dict, ref: Array) -> None: ...
     def run(self, n: int) -> Array: ...                       # (rows, 65) log of up to n control steps
     def hold(self, T_ss: Array, goal: Array, n: int) -> None: ...  # the plant alone, n plant steps
     def set_state(self, **fields: Array) -> None: ...
     def rope_tension(self) -> float: ...
-    state: dict               # q, u (6,), T, alpha, alpha_dot, Omega (4,), cart, cart_v (2,)
-    t: float
-    steps: int
-    n_ref: int
-    failure: str | None
+    @property
+    def state(self) -> dict: ...          # q, u (6,), T, alpha, alpha_dot, Omega (4,), cart, cart_v (2,)
+    @property
+    def t(self) -> float: ...
+    @property
+    def steps(self) -> int: ...
+    @property
+    def n_ref(self) -> int: ...
+    @property
+    def failure(self) -> str | None: ...

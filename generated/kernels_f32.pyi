@@ -1,6 +1,6 @@
 # GENERATED FILE - DO NOT EDIT BY HAND. Regenerate: make derive
 # Template: derive/codegen/templates/kernels.pyi.jinja
-# Inputs:   derivation sha256 d7965e6caa7837de over derive/interface.py, derive/symbols.py,
+# Inputs:   derivation sha256 26dab8d8f3a5d672 over derive/interface.py, derive/symbols.py,
 #           derive/codegen/render_interface.py, derive/codegen/generate.py, cpp/bind_allocation.pyi,
 #           cpp/bind_controller.pyi; manifest entries rotation, euler_rates_matrix,
 #           euler_rates_matrix_dot, body_rates, mass_matrix, vehicle_inertia, rotor_terms,
@@ -101,6 +101,7 @@ STATUS_ERR_ATTITUDE: int
 STATUS_ERR_ADAPT_STEP: int
 STATUS_ERR_NUMERIC: int
 STATUS_ERROR_MASK: int
+real_bytes: int   # sizeof(casadi_real): 4
 
 class Measurement:
     """Measurements at one sample (tr_meas); arrays are writable views of the C struct."""
@@ -127,17 +128,28 @@ class Reference:
 
 class Command:
     """The command of one step (tr_cmd); owned by the controller and overwritten by the next step."""
-    T: Real         # (4,) N: thrusts, 0 <= T_i <= T_max
-    alpha: Real     # (4,) rad: tilts, |alpha_i| <= alpha_max
-    u: Real         # (5,) [u5, u1, u2, u3, u4] demanded by beta (before saturation)
-    v: Real         # (6,) beta (18)
-    e: Real         # (12,) tracking error [q - q_ref; qdot - qdot_ref] of the step (q_ref with phi_ref)
-    phi_ref: float  # rad: reference roll used in this step
-    h: float        # constraint function (38) at the sample
-    V: float        # barrier Lyapunov function (39) at the sample (0 if h <= 0)
-    dtheta_norm: float  # |Theta_hat - Theta_bar|_{F, Gamma^-1}
-    status: int     # TR_* bits
-    ok: bool
+    @property   # (4,) N: thrusts, 0 <= T_i <= T_max
+    def T(self) -> Real: ...
+    @property   # (4,) rad: tilts, |alpha_i| <= alpha_max
+    def alpha(self) -> Real: ...
+    @property   # (5,) [u5, u1, u2, u3, u4] demanded by beta (before saturation)
+    def u(self) -> Real: ...
+    @property   # (6,) beta (18)
+    def v(self) -> Real: ...
+    @property   # (12,) tracking error [q - q_ref; qdot - qdot_ref] of the step (q_ref with phi_ref)
+    def e(self) -> Real: ...
+    @property   # rad: reference roll used in this step
+    def phi_ref(self) -> float: ...
+    @property   # constraint function (38) at the sample
+    def h(self) -> float: ...
+    @property   # barrier Lyapunov function (39) at the sample (0 if h <= 0)
+    def V(self) -> float: ...
+    @property   # |Theta_hat - Theta_bar|_{F, Gamma^-1}
+    def dtheta_norm(self) -> float: ...
+    @property   # TR_* bits
+    def status(self) -> int: ...
+    @property
+    def ok(self) -> bool: ...
     def flags(self) -> list[str]: ...
     def copy(self) -> "Command": ...
 
@@ -167,6 +179,9 @@ class Controller:
     """The control step of the paper's Fig. 2 (cpp/tr_controller.c); params from tiltmrac.runtime.params.load."""
     def __init__(self, params: dict) -> None: ...
     def step(self, t: float, meas: Measurement, ref: Reference) -> Command: ...
-    theta_hat: Array  # (39, 6), a copy
-    P: Array          # (12, 12)
-    steps: int
+    @property
+    def theta_hat(self) -> Array: ...  # (39, 6), a copy
+    @property
+    def P(self) -> Array: ...          # (12, 12)
+    @property
+    def steps(self) -> int: ...

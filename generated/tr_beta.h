@@ -7,7 +7,7 @@
  *              matrices column-major, as CasADi stores them
  * Total ops:   2128
  * Template:    derive/codegen/templates/kernel.h.jinja
- * Inputs:      derivation sha256 2fdac7925a15d5e0 over derive/codegen/casadi_c.py,
+ * Inputs:      derivation sha256 855ec6891ec59c49 over derive/codegen/casadi_c.py,
  *              derive/codegen/generate.py, derive/codegen/sympy_to_casadi.py,
  *              derive/codegen/templates/_box.jinja, derive/control.py, derive/dynamics.py,
  *              derive/kinematics.py, derive/operators.py, derive/propellers.py, derive/regressor.py;

@@ -7,7 +7,7 @@
  *              matrices column-major, as CasADi stores them
  * Total ops:   41
  * Template:    derive/codegen/templates/kernel.h.jinja
- * Inputs:      derivation sha256 f26988b6255d9b55 over derive/codegen/casadi_c.py,
+ * Inputs:      derivation sha256 2db75553892329e1 over derive/codegen/casadi_c.py,
  *              derive/codegen/generate.py, derive/codegen/sympy_to_casadi.py,
  *              derive/codegen/templates/_box.jinja, derive/control.py, derive/dynamics.py,
  *              derive/kinematics.py, derive/operators.py, derive/propellers.py, derive/regressor.py;

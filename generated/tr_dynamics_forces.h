@@ -7,7 +7,7 @@
  *              matrices column-major, as CasADi stores them
  * Total ops:   930
  * Template:    derive/codegen/templates/kernel.h.jinja
- * Inputs:      derivation sha256 e6d9261299e817b4 over derive/codegen/casadi_c.py,
+ * Inputs:      derivation sha256 2eebf55f1e2b5a60 over derive/codegen/casadi_c.py,
  *              derive/codegen/generate.py, derive/codegen/sympy_to_casadi.py,
  *              derive/codegen/templates/_box.jinja, derive/dynamics.py, derive/kinematics.py,
  *              derive/operators.py, derive/propellers.py; manifest entry dynamics_forces; sympy 1.14.0,

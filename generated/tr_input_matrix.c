@@ -7,7 +7,7 @@
  *              matrices column-major, as CasADi stores them
  * Total ops:   53
  * Template:    derive/codegen/templates/kernel.c.jinja
- * Inputs:      derivation sha256 502b15c4e14951e6 over derive/codegen/casadi_c.py,
+ * Inputs:      derivation sha256 06378022a84f52c6 over derive/codegen/casadi_c.py,
  *              derive/codegen/generate.py, derive/codegen/sympy_to_casadi.py,
  *              derive/codegen/templates/_box.jinja, derive/dynamics.py, derive/kinematics.py,
  *              derive/operators.py, derive/propellers.py; manifest entry input_matrix; sympy 1.14.0,

@@ -3,7 +3,7 @@
  * Contents:    the structs, enums, status bits and field tables of the control step's C API
  * Derived by:  derive.interface
  * Template:    derive/codegen/templates/tr_interface.h.jinja
- * Inputs:      derivation sha256 03fb286f40c64f16 over derive/codegen/generate.py,
+ * Inputs:      derivation sha256 e46441a1f547b9c6 over derive/codegen/generate.py,
  *              derive/codegen/render_interface.py, derive/codegen/templates/_box.jinja,
  *              derive/interface.py, derive/symbols.py; sympy 1.14.0, casadi 3.8.2, jinja2 3.1.6
  * Regenerate:  make derive

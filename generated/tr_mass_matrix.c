@@ -7,7 +7,7 @@
  *              matrices column-major, as CasADi stores them
  * Total ops:   109
  * Template:    derive/codegen/templates/kernel.c.jinja
- * Inputs:      derivation sha256 fd04b7f29359d707 over derive/codegen/casadi_c.py,
+ * Inputs:      derivation sha256 4e5a3bd546b52ad5 over derive/codegen/casadi_c.py,
  *              derive/codegen/generate.py, derive/codegen/sympy_to_casadi.py,
  *              derive/codegen/templates/_box.jinja, derive/dynamics.py, derive/kinematics.py,
  *              derive/operators.py, derive/propellers.py; manifest entry mass_matrix; sympy 1.14.0,

@@ -7,7 +7,7 @@
  *              matrices column-major, as CasADi stores them
  * Total ops:   39
  * Template:    derive/codegen/templates/kernel.c.jinja
- * Inputs:      derivation sha256 29bdde17b283ffa3 over derive/codegen/casadi_c.py,
+ * Inputs:      derivation sha256 d03a8a00d09adfd9 over derive/codegen/casadi_c.py,
  *              derive/codegen/generate.py, derive/codegen/sympy_to_casadi.py,
  *              derive/codegen/templates/_box.jinja, derive/control.py, derive/dynamics.py,
  *              derive/kinematics.py, derive/operators.py, derive/propellers.py, derive/regressor.py;

@@ -7,7 +7,7 @@
  *              matrices column-major, as CasADi stores them
  * Total ops:   748
  * Template:    derive/codegen/templates/kernel.c.jinja
- * Inputs:      derivation sha256 4127de6f3a1a8707 over derive/codegen/casadi_c.py,
+ * Inputs:      derivation sha256 6c29b6fd8ff797f4 over derive/codegen/casadi_c.py,
  *              derive/codegen/generate.py, derive/codegen/sympy_to_casadi.py,
  *              derive/codegen/templates/_box.jinja, derive/dynamics.py, derive/kinematics.py,
  *              derive/operators.py, derive/propellers.py; manifest entry rotor_terms; sympy 1.14.0,

@@ -19,7 +19,7 @@ import casadi as ca
 from .sympy_to_casadi import Translator
 
 MATH = ("atan2", "atan", "sin", "cos", "tan", "sqrt", "fabs", "pow", "fmin", "fmax", "floor")
-CODEGEN_OPTIONS = {"with_header": True, "casadi_int": "int"}
+CODEGEN_OPTIONS: dict[str, bool | str] = {"with_header": True, "casadi_int": "int"}
 
 
 @dataclass

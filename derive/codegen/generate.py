@@ -22,6 +22,7 @@ import textwrap
 import time
 from dataclasses import dataclass
 from pathlib import Path
+from typing import Any
 
 import casadi as ca
 import jinja2
@@ -43,7 +44,7 @@ INTERFACE = ("derive/interface.py", "derive/symbols.py", "derive/codegen/render_
 #: Hand-written stubs of what cpp/ binds by hand, appended to the generated stubs (Flight: double only).
 FRAGMENTS = {"kernels.pyi": ("cpp/bind_allocation.pyi", "cpp/bind_controller.pyi", "cpp/sim/bind_sim.pyi"),
              "kernels_f32.pyi": ("cpp/bind_allocation.pyi", "cpp/bind_controller.pyi")}
-TOOLS = f"sympy {sp.__version__}, casadi {ca.__version__}, jinja2 {jinja2.__version__}"
+TOOLS = f"sympy {sp.__version__}, casadi {ca.__version__}, jinja2 {jinja2.__version__}"  # type: ignore[attr-defined]  # casadi's stubs omit the __version__ the module has
 
 
 @dataclass(frozen=True)
@@ -91,7 +92,10 @@ def kernel_files(name: str, by_name: dict) -> set[str]:
     """Repo paths the kernel's C depends on: its derivation's modules (and those of the
     kernels it composes) and the code generator."""
     k = by_name[name]
-    paths = module_closure(Path(inspect.getsourcefile(k.source)))
+    source = inspect.getsourcefile(k.source)
+    if source is None:
+        raise ValueError(f"kernel {name}: the source of {k.source!r} is not a Python file")
+    paths = module_closure(Path(source))
     out = {p.relative_to(REPO).as_posix() for p in paths} | set(ENGINE)
     for other in k.composes:
         out |= kernel_files(other, by_name)
@@ -195,7 +199,7 @@ def render_all(log=print, only=None) -> dict[str, str]:
     """Every generated file's name -> text (or only the names in only)."""
     env, outputs = environment(), [o for o in plan() if only is None or o.name in only]
     c_out = emitted(log) if any(o.needs_casadi for o in outputs) else {}
-    infos = [{"k": k, "ops": c_out[k.name].n_instructions if c_out else None,
+    infos: list[dict[str, Any]] = [{"k": k, "ops": c_out[k.name].n_instructions if c_out else None,
               "sizes": c_out[k.name].sizes if c_out else None} for k in KERNELS]
     by_name = {i["k"].name: i for i in infos}
     iface = render_interface.context()

@@ -52,9 +52,9 @@ class Translator:
         for f, g in _UNARY.items():
             if isinstance(e, f):
                 return g(self(e.args[0]))
-        for f, g in _COMPARE.items():
+        for f, compare in _COMPARE.items():
             if isinstance(e, f):
-                return g(self(e.args[0]), self(e.args[1]))
+                return compare(self(e.args[0]), self(e.args[1]))
         raise TypeError(f"no CasADi translation for {type(e).__name__}: {e}")
 
     def _power(self, base, exponent) -> ca.SX:
