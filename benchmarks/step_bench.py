@@ -39,9 +39,10 @@ import time
 from pathlib import Path
 
 import numpy as np
-
 from machine import cpu_name, write_section  # noqa: E402  (benchmarks/ is on sys.path when run as a script)
+
 from tiltmrac.interface import STATUS_BITS, STATUS_ERROR_MASK
+from tiltmrac.runtime.core.geometry import SPIN_SIGNS
 
 ROOT = Path(__file__).resolve().parents[1]
 BENCH = ROOT / "BENCHMARKS.md"
@@ -112,11 +113,10 @@ def sample(k: int, dt: float) -> Sample:
     s.qdot = np.array([s.r_dot[0] + 0.05 * cos(3.1 * t), s.r_dot[1] - 0.04 * sin(2.3 * t),
                        s.r_dot[2] + 0.02 * cos(1.7 * t), 0.08 * cos(2.9 * t),
                        s.theta_dot - 0.07 * sin(3.7 * t), s.psi_dot + 0.04 * cos(4.3 * t)])
-    spin = (-1.0, 1.0, -1.0, 1.0)
     s.alpha = np.array([0.05 * sin(1.3 * t + i) for i in range(4)])
     s.alpha_dot = np.array([0.065 * cos(1.3 * t + i) for i in range(4)])
     s.Omega = np.array([math.fmod(610.0 * t + i, 2.0 * math.pi) for i in range(4)])
-    s.Omega_dot = np.array([spin[i] * (600.0 + 20.0 * sin(0.9 * t + i)) for i in range(4)])
+    s.Omega_dot = np.array([SPIN_SIGNS[i] * (600.0 + 20.0 * sin(0.9 * t + i)) for i in range(4)])
     return s
 
 
@@ -353,6 +353,7 @@ def compile_cmd(out: Path, opt: str = "-O2", parts: bool = True) -> list[str]:
     step_h = (ROOT / "cpp" / "tr_mrac_step.h").read_text()
     defs += ["-DBENCH_RK4_BLOCK_ARG"] if re.search(r"tr_mrac_rk4_46\(\s*int\s+block", step_h) else []
     defs += [] if parts else ["-DBENCH_NO_PARTS"]
+    defs += ["-DBENCH_SPIN_SIGNS=" + ",".join(f"{s:.1f}" for s in SPIN_SIGNS)]   # runtime/core/geometry.py's
     return (["gcc", "-std=c99", opt, "-g", "-Wall", "-Wextra", "-Igenerated", "-Icpp"] + defs
             + [rel(HARNESS), *HAND_C] + [rel(p) for p in kernel_sources()]
             + ["-lm", "-o", str(out)])
@@ -684,8 +685,9 @@ def main(argv=None) -> int:
 
     sys.path.insert(0, str(ROOT))
     sys.path.insert(0, str(ROOT / "tests"))
-    import tiltmrac
     from oracle import paper
+
+    import tiltmrac
 
     params = flight_test_params()
     seq = [sample(k, params["dt"]) for k in range(n)]

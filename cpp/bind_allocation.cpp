@@ -5,6 +5,7 @@
 
 extern "C" {
 #include "tr_allocation.h"
+#include "tr_dims.h"
 #include "tr_kernels.h"
 #include "tr_mrac_step.h"
 }
@@ -93,15 +94,15 @@ py::object structured_rk4(bool law46, py::handle theta_hat_, py::handle e_, py::
                           py::handle P_, py::handle M_, py::handle gamma_, py::handle h_max_, py::handle sigma_,
                           py::handle p_, py::handle dt_) {
   const char* fn = law46 ? "mrac_rk4_structured" : "emod_rk4_structured";
-  casadi_real th[234], e[12], phi[39], tb[234], P[144], M[144], gamma[39], h_max = 0, sigma, p = 1, dt, next[234];
-  load(theta_hat_, fn, "theta_hat", {39, 6}, th);
-  load(e_, fn, "e", {12}, e);
-  load(phi_, fn, "phi", {39}, phi);
-  if (law46) load(theta_bar_, fn, "theta_bar", {39, 6}, tb);
-  load(P_, fn, "P", {12, 12}, P);
-  if (law46) load(M_, fn, "M", {12, 12}, M);
-  else for (int i = 0; i < 144; ++i) M[i] = 0;
-  load(gamma_, fn, "gamma", {39}, gamma);
+  casadi_real th[TR_NTHETA], e[TR_NE], phi[TR_NPHI], tb[TR_NTHETA], P[TR_NE * TR_NE], M[TR_NE * TR_NE], gamma[TR_NPHI], h_max = 0, sigma, p = 1, dt, next[TR_NTHETA];
+  load(theta_hat_, fn, "theta_hat", {TR_NPHI, TR_NTHETA_COLS}, th);
+  load(e_, fn, "e", {TR_NE}, e);
+  load(phi_, fn, "phi", {TR_NPHI}, phi);
+  if (law46) load(theta_bar_, fn, "theta_bar", {TR_NPHI, TR_NTHETA_COLS}, tb);
+  load(P_, fn, "P", {TR_NE, TR_NE}, P);
+  if (law46) load(M_, fn, "M", {TR_NE, TR_NE}, M);
+  else for (int i = 0; i < TR_NE * TR_NE; ++i) M[i] = 0;
+  load(gamma_, fn, "gamma", {TR_NPHI}, gamma);
   if (law46) load(h_max_, fn, "h_max", {}, &h_max);
   load(sigma_, fn, "sigma", {}, &sigma);
   if (law46) load(p_, fn, "p", {}, &p);
@@ -111,13 +112,13 @@ py::object structured_rk4(bool law46, py::handle theta_hat_, py::handle e_, py::
   tr_mrac_step_invariants(e, P, M, sigma, p, &iv);
   if (!law46) {
     tr_mrac_rk4_47(0, th, phi, gamma, &iv, dt, next, &wk);
-    return store(next, {39, 6});
+    return store(next, {TR_NPHI, TR_NTHETA_COLS});
   }
-  casadi_real inv_gamma[39], s_end;
-  for (int i = 0; i < 39; ++i) inv_gamma[i] = 1 / gamma[i];
+  casadi_real inv_gamma[TR_NPHI], s_end;
+  for (int i = 0; i < TR_NPHI; ++i) inv_gamma[i] = 1 / gamma[i];
   const casadi_real s0 = tr_mrac_gain_weight(0, th, tb, inv_gamma);
   const casadi_real h_min = tr_mrac_rk4_46(0, th, s0, phi, tb, gamma, inv_gamma, h_max, &iv, dt, next, &s_end, &wk);
-  return py::make_tuple(store(next, {39, 6}), store(&h_min, {}));
+  return py::make_tuple(store(next, {TR_NPHI, TR_NTHETA_COLS}), store(&h_min, {}));
 }
 
 }  // namespace

@@ -50,16 +50,17 @@ import numpy as np
 from scipy.linalg import solve_continuous_lyapunov
 
 try:
-    from tiltmrac.runtime.core.geometry import SPIN_SIGNS   # docs/conventions.md
+    from tiltmrac.interface import PARAM_CHOICES
+    from tiltmrac.runtime.core.geometry import SPIN_SIGNS  # docs/conventions.md
 except ImportError as err:  # pragma: no cover - the venv has it
     raise SystemExit(f"make_replay.py needs the tiltmrac package (make build): {err}") from None
 
 ROOT = Path(__file__).resolve().parents[1]
 RATE = 150.0
 
-# tr_law, tr_alloc of cpp/tr_controller.h
-TR_LAW_MRAC = 1
-TR_ALLOC_INDEPENDENT = 0
+# tr_law, tr_alloc of generated/tr_interface.h: each C enum value is its choice's index
+TR_LAW_MRAC = PARAM_CHOICES["law"].index("mrac")
+TR_ALLOC_INDEPENDENT = PARAM_CHOICES["alloc"].index("independent")
 
 KP = np.array([4.0, 7.0, 5.5, 35.0, 20.0, 60.0])
 KD = np.array([2.2, 2.0, 3.0, 9.0, 4.5, 10.0])
@@ -89,7 +90,7 @@ def params():
         assert np.allclose(P_gen, P, rtol=1e-10, atol=1e-12), "tr_lyapunov_p disagrees with SciPy"
         theta_bar = np.asarray(kernels.theta(r_C, inertia), dtype=float)
     except ImportError as err:  # pragma: no cover - the venv has it
-        raise SystemExit(f"make_replay.py needs the tiltmrac package (make build): {err}")
+        raise SystemExit(f"make_replay.py needs the tiltmrac package (make build): {err}") from None
     assert theta_bar.shape == (39, 6)
     return {
         "Lx": 0.2, "Ly": 0.25, "Lz": 0.05, "k": 1.5e-5, "kT": 0.016, "m": m, "g": g,

@@ -61,7 +61,7 @@ PAPER_SCENARIO = "scenarios/paper_cart.toml"
 PAPER_OUT = "runs/paper"
 
 
-def main(argv=None) -> ExitCode:
+def main(argv: list[str] | None = None) -> ExitCode:
     """Run the command line ``argv`` (default sys.argv[1:]); return its ExitCode (the module docstring).
 
     An argument error exits through SystemExit(BAD_INPUT) with one line, as argparse does.
@@ -97,17 +97,10 @@ class CommandError(RuntimeError):
 #: that cannot run, a file that cannot be read.
 _BAD_INPUT = (InputError, CommandError, OSError)
 
-#: Bad-input errors of modules too heavy to import with the command (pymavlink): (module, class).
-#: Such an error can only have been raised once its module is loaded, so it is looked up there.
-_LAZY_BAD_INPUT = ((f"{__package__}.link.mavlink_link", "SigningKeyError"),)
-
 
 def _is_bad_input(err) -> bool:
     """Whether err is a rejected input (one line, BAD_INPUT) rather than a bug."""
-    if isinstance(err, _BAD_INPUT):
-        return True
-    lazy = tuple(getattr(sys.modules[m], name) for m, name in _LAZY_BAD_INPUT if m in sys.modules)
-    return isinstance(err, lazy)
+    return isinstance(err, _BAD_INPUT)
 
 
 class _Parser(argparse.ArgumentParser):
@@ -424,7 +417,7 @@ def _one_line(err):
     return " ".join(str(err).split())
 
 
-_SHOWN = set()
+_SHOWN: set[str] = set()
 
 
 def _show_warning(message, category, filename, lineno, file=None, line=None):

@@ -49,19 +49,20 @@ import numpy as np
 import pytest
 
 import tiltmrac
+from tiltmrac.interface import STATUS_ERROR_MASK
 from tiltmrac.runtime import params as P
 
 try:
-    from tiltmrac.runtime.sim import Plant, paper_mission
     from tiltmrac.runtime.mission.reference import PAPER_DURATION, PAPER_HOVERS, PAPER_X0
+    from tiltmrac.runtime.sim import Plant, paper_mission
 except ImportError:   # the package not rebuilt yet: the sources (tests/conftest.py puts the root on sys.path)
-    from runtime.sim import Plant, paper_mission
     from runtime.mission.reference import PAPER_DURATION, PAPER_HOVERS, PAPER_X0
+    from runtime.sim import Plant, paper_mission
 
 ROOT = Path(__file__).resolve().parents[1]
 CONFIG = ROOT / "configs" / "paper.toml"
 
-ERR_MASK = 0xFF00
+ERR_MASK = STATUS_ERROR_MASK      # the error bits of tr_cmd.status (derive/interface.py)
 PERFECT_MODEL_OVERRIDES = {}     # none: the configuration as it is
 DX0 = 0.02                      # m and rad: initial offset in x, y, z (m) and yaw (rad)
 SETTLE = 3.0                    # s, the initial offset has decayed by e^-3 after this

@@ -22,6 +22,8 @@ from pathlib import Path
 
 import pytest
 
+from tiltmrac.interface import STATUS_BITS, STATUS_ERROR_MASK
+
 ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT / "firmware"))
 sys.path.insert(0, str(ROOT / "benchmarks"))
@@ -32,10 +34,13 @@ import replay_io  # noqa: E402
 FW = ROOT / "build" / "firmware"
 ELF, MAP, HOST = FW / "tiltmrac_fw.elf", FW / "tiltmrac_fw.map", FW / "replay_host"
 
-# tr_controller.h status bits
-WARN_THRUST_SATURATED, WARN_TILT_SATURATED, WARN_UNREALIZED, WARN_LOW_THRUST = 1, 2, 4, 8
-WARN_BARRIER_STEP, WARN_BARRIER_SUBSTEP, WARN_OUTSIDE_BARRIER = 1 << 4, 1 << 5, 1 << 6
-ERR_INPUT, ERR_ATTITUDE, ERR_MASK = 1 << 8, 1 << 9, 0xFF00
+# tr_cmd.status bits, as derive/interface.py declares them
+WARN_THRUST_SATURATED, WARN_TILT_SATURATED, WARN_UNREALIZED, WARN_LOW_THRUST = (
+    STATUS_BITS[k] for k in ("THRUST_SATURATED", "TILT_SATURATED", "UNREALIZED", "LOW_THRUST"))
+WARN_BARRIER_STEP, WARN_BARRIER_SUBSTEP, WARN_OUTSIDE_BARRIER = (
+    STATUS_BITS[k] for k in ("BARRIER_STEP", "BARRIER_SUBSTEP", "OUTSIDE_BARRIER"))
+ERR_INPUT, ERR_ATTITUDE = STATUS_BITS["ERR_INPUT"], STATUS_BITS["ERR_ATTITUDE"]
+ERR_MASK = STATUS_ERROR_MASK
 
 
 @pytest.fixture(scope="module")

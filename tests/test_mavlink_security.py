@@ -11,8 +11,7 @@ import time
 import pytest
 from pymavlink.dialects.v20 import common as mavlink
 
-from tiltmrac.runtime.link.mavlink_link import (SigningKeyError, load_signing_key, open_link,
-                                                  signing_timestamp_now)
+from tiltmrac.runtime.link.mavlink_link import SigningKeyError, load_signing_key, open_link, signing_timestamp_now
 
 KEY = bytes(range(32))
 OTHER_KEY = bytes(range(100, 132))
@@ -334,3 +333,18 @@ def test_open_link_takes_a_key_path(tmp_path):
         assert link.signing and link.mav.signing.secret_key == KEY
     finally:
         link.close()
+
+
+def test_a_bad_signing_key_is_a_rejected_input(tmp_path):
+    """SigningKeyError is the schema's InputError (one error base for a configuration and the
+    files it names): source and reason apart, the message as before, picklable by its parts."""
+    import pickle
+
+    from tiltmrac.runtime.core.schema import InputError
+    with pytest.raises(InputError) as info:
+        load_signing_key(write_key(tmp_path, b"short"))
+    err = info.value
+    assert isinstance(err, SigningKeyError)
+    assert (err.key, err.source) == (None, f"signing key {tmp_path / 'key'}")
+    assert str(err) == f"signing key {tmp_path / 'key'}: 5 bytes; expected 32 raw bytes or 64 hexadecimal characters"
+    assert str(pickle.loads(pickle.dumps(err))) == str(err)

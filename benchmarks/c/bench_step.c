@@ -46,6 +46,10 @@
 #include "tr_mrac_step.h"
 
 #define BENCH_PI 3.14159265358979323846
+/* the propellers' spin signs, runtime/core/geometry.py's SPIN_SIGNS: step_bench.py defines them */
+#ifndef BENCH_SPIN_SIGNS
+#error "BENCH_SPIN_SIGNS (SPIN_SIGNS, comma-separated) is defined by benchmarks/step_bench.py"
+#endif
 #define MAX_STEPS 100000
 
 typedef struct {
@@ -56,7 +60,7 @@ typedef struct {
 
 /* Sample k of the sequence (t = (k + 1) dt); the same formulas as step_bench.py. */
 static void bench_sample_at(int k, double dt, bench_sample* s) {
-  static const double spin[4] = {-1.0, 1.0, -1.0, 1.0};
+  static const double spin[4] = {BENCH_SPIN_SIGNS};
   const double t = (double)(k + 1) * dt;
   tr_ref* r = &s->ref;
   tr_meas* m = &s->meas;
@@ -286,7 +290,7 @@ typedef struct {
 } bench_inputs;
 
 static bench_inputs* g_in;
-static double g_theta_alt[TR_NTHETA_];
+static double g_theta_alt[TR_NTHETA];
 
 /* tr_mrac_rk4_46 with its leading 'block' flag (D-19) when it has one: -DBENCH_RK4_BLOCK_ARG */
 #ifdef BENCH_RK4_BLOCK_ARG
@@ -445,19 +449,21 @@ static double time_part(int part, int n, const tr_controller* c_end) {
       case P_RK4_46: {
         tr_mrac_invariants iv;
         tr_mrac_work wkm;
-        double next[TR_NTHETA_];
+        double next[TR_NTHETA], s_end;
         tr_mrac_step_invariants(x->e, g_init.P, g_init.M, p->sigma, p->p, &iv);
-        acc += BENCH_RK4_46(c_end->theta_hat, x->phi, c_end->theta_bar, p->gamma, p->h_max, &iv, p->dt, next, &wkm);
+        /* from the gain weight kept with Theta_hat (s_theta), as tr_controller_step calls it */
+        acc += BENCH_RK4_46(c_end->theta_hat, c_end->s_theta, x->phi, c_end->theta_bar, p->gamma, c_end->inv_gamma,
+                            p->h_max, &iv, p->dt, next, &s_end, &wkm);
         acc += next[233];
       } break;
       case P_GAIN_WEIGHT: {
         double s = 0.0;
         int i;
-        for (i = 0; i < TR_NTHETA_; ++i) { /* h, V at the sample */
+        for (i = 0; i < TR_NTHETA; ++i) { /* h, V at the sample */
           const double d = c_end->theta_hat[i] - c_end->theta_bar[i];
           s += d * d / p->gamma[i % 39];
         }
-        for (i = 0; i < TR_NTHETA_; ++i) { /* the end-state check of tr_advance_mrac */
+        for (i = 0; i < TR_NTHETA; ++i) { /* the end-state check of tr_advance_mrac */
           const double d = g_theta_alt[i] - c_end->theta_bar[i];
           s += d * d / p->gamma[i % 39];
         }
@@ -480,7 +486,7 @@ static int mode_parts(int n, int batches) {
   if (!per) return 3;
   c = g_init;
   (void)run_steps(&c, n, &so, &nf); /* Theta_hat after n steps: a realistic, nonzero state */
-  for (i = 0; i < TR_NTHETA_; ++i) g_theta_alt[i] = 1.001 * c.theta_hat[i];
+  for (i = 0; i < TR_NTHETA; ++i) g_theta_alt[i] = 1.001 * c.theta_hat[i];
   build_inputs(n, &c);
   for (part = 0; part < P_N; ++part) {
     (void)time_part(part, n, &c); /* warm-up */

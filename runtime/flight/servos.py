@@ -55,18 +55,24 @@ from __future__ import annotations
 import math
 import select
 import time
+from typing import Any
 
 import numpy as np
 from dynamixel_sdk import COMM_RX_CORRUPT, COMM_RX_TIMEOUT, COMM_SUCCESS, GroupSyncWrite, PacketHandler, PortHandler
 
-from ..link.ax12 import ERROR_BITS, RAD_PER_TICK, TICKS_MAX
+from ..link.ax12 import (
+    ADDR_GOAL_POSITION,
+    ADDR_MOVING_SPEED,
+    ADDR_PRESENT_POSITION,
+    ADDR_TORQUE_ENABLE,
+    ERROR_BITS,
+    MODEL_AX12A,
+    RAD_PER_TICK,
+    TICKS_MAX,
+)
 
-ADDR_TORQUE_ENABLE = 24
-ADDR_GOAL_POSITION = 30
-ADDR_MOVING_SPEED = 32
-ADDR_PRESENT_POSITION = 36
 #: Model numbers (address 0) with the AX-12A's control table: AX-12/12A, AX-18A, AX-12W.
-AX_MODELS = {12: "AX-12A", 18: "AX-18A", 300: "AX-12W"}
+AX_MODELS = {MODEL_AX12A: "AX-12A", 18: "AX-18A", 300: "AX-12W"}
 #: The default tilt limit (rad): configs/paper.toml's alpha_max, 60 deg.
 DEFAULT_LIMIT_RAD = math.pi / 3
 #: Pings per servo in ``open()`` before it is declared missing.
@@ -161,7 +167,10 @@ class ServoBus:
         self.read_times = np.full(n, np.nan)  # time.monotonic() of each servo's newest read (s)
         self._goal = np.rint(self.zero_ticks).astype(int)
         self._next, self._calls = 0, 0
-        self._port = self._ph = self._sync = None
+        # dynamixel_sdk's port, packet handler and sync writer (the SDK has no types); set by open()
+        self._port: Any = None
+        self._ph: Any = None
+        self._sync: Any = None
 
     # -- open / close ------------------------------------------------------------------
     def open(self) -> "ServoBus":

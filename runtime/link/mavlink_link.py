@@ -66,10 +66,11 @@ import struct
 import time
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Callable, Iterable
+from typing import Iterable, Protocol
 
 from pymavlink.dialects.v20 import common as mavlink
 
+from ..core.schema import InputError
 from . import socket_filter
 
 REASONS = ("bad_crc", "bad_data", "unknown_message", "bad_signature", "stale_signature", "unsigned",
@@ -90,14 +91,18 @@ _CRC_BYTES = 2                          # the checksum after each packet's paylo
 _EPOCH_2015 = 1420070400                # MAVLink signing timestamps count 10 us from 2015-01-01 UTC
 _UNKNOWN_SRC = (-1, -1)
 
-RejectCallback = Callable[[str, str, tuple], None]
+class RejectCallback(Protocol):
+    """on_reject(reason, msg_type, src[, count]): one rejected packet, or count of them at once."""
+
+    def __call__(self, reason: str, msg_type: str, src: tuple, count: int = 1, /) -> None: ...
 
 
-class SigningKeyError(ValueError):
-    """A signing key file that is missing, unreadable, of the wrong size, or readable by others."""
+class SigningKeyError(InputError):
+    """A signing key file that is missing, unreadable, of the wrong size, or readable by others: a
+    rejected input like the configuration that names it (source: "signing key PATH")."""
 
 
-def load_signing_key(path, *, check_permissions: bool = True) -> bytes:
+def load_signing_key(path: str | Path, *, check_permissions: bool = True) -> bytes:
     """The 32-byte MAVLink 2 signing key stored in the file at path.
 
     The file holds the 32 raw bytes, or 64 hexadecimal characters (surrounding whitespace
@@ -109,12 +114,12 @@ def load_signing_key(path, *, check_permissions: bool = True) -> bytes:
         mode = p.stat().st_mode
         data = p.read_bytes()
     except OSError as err:
-        raise SigningKeyError(f"signing key {p}: cannot read ({err.strerror or err})") from None
+        raise SigningKeyError(None, f"cannot read ({err.strerror or err})", f"signing key {p}") from None
     if not stat.S_ISREG(mode):
-        raise SigningKeyError(f"signing key {p}: not a regular file")
+        raise SigningKeyError(None, "not a regular file", f"signing key {p}")
     if check_permissions and mode & (stat.S_IRWXG | stat.S_IRWXO):
-        raise SigningKeyError(f"signing key {p}: readable by group or others (mode {stat.S_IMODE(mode):o}); "
-                              "chmod 600 it")
+        raise SigningKeyError(None, f"readable by group or others (mode {stat.S_IMODE(mode):o}); chmod 600 it",
+                              f"signing key {p}")
     return _parse_key(data, p)
 
 
@@ -127,9 +132,9 @@ def _parse_key(data: bytes, p: Path) -> bytes:
         try:
             return bytes.fromhex(text.decode("ascii"))
         except (UnicodeDecodeError, ValueError):
-            raise SigningKeyError(f"signing key {p}: 64 characters but not hexadecimal") from None
-    raise SigningKeyError(f"signing key {p}: {len(data)} bytes; expected {KEY_BYTES} raw bytes "
-                          f"or {2 * KEY_BYTES} hexadecimal characters")
+            raise SigningKeyError(None, "64 characters but not hexadecimal", f"signing key {p}") from None
+    raise SigningKeyError(None, f"{len(data)} bytes; expected {KEY_BYTES} raw bytes or {2 * KEY_BYTES} hexadecimal "
+                          "characters", f"signing key {p}")
 
 
 def signing_timestamp_now() -> int:
@@ -199,7 +204,7 @@ def parse_url(url: str) -> Endpoint:
         addr = socket.getaddrinfo(host, port_n, socket.AF_INET, socket.SOCK_DGRAM)[0][4][0]
     except socket.gaierror as err:
         raise ValueError(f"link url {url!r}: cannot resolve {host!r} ({err})") from None
-    return Endpoint(scheme, addr, port_n)
+    return Endpoint(scheme, str(addr), port_n)
 
 
 class _UdpTransport:
@@ -457,7 +462,7 @@ def _describe_raw(buf: bytes) -> tuple[str, tuple]:
 
 
 def open_link(url: str, *, source_system: int, source_component: int, allowed: Iterable[tuple],
-              signing_key=None, require_signing: bool = False, on_reject: RejectCallback | None = None,
+              signing_key: bytes | None = None, require_signing: bool = False, on_reject: RejectCallback | None = None,
               allow_remote: bool = False, link_id: int = 0) -> MavlinkLink:
     """Open a MAVLink 2 link (see the module docstring).
 
@@ -502,6 +507,6 @@ def _resolve_key(signing_key) -> bytes | None:
         return None
     if isinstance(signing_key, (bytes, bytearray)):
         if len(signing_key) != KEY_BYTES:
-            raise SigningKeyError(f"signing key: {len(signing_key)} bytes, expected {KEY_BYTES}")
+            raise SigningKeyError(None, f"{len(signing_key)} bytes, expected {KEY_BYTES}", "signing key")
         return bytes(signing_key)
     return load_signing_key(signing_key)

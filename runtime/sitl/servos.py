@@ -58,15 +58,15 @@ import tty
 import numpy as np
 
 from ..core.realtime import RT_PRIORITY, raise_priority
+from ..link.ax12 import ADDR_GOAL_POSITION, ADDR_ID, ADDR_PRESENT_POSITION, ERROR_FLAG, MODEL_AX12A
 
 HEADER = b"\xff\xff"
 BROADCAST_ID = 0xFE
 INST_PING, INST_READ, INST_WRITE, INST_SYNC_WRITE = 0x01, 0x02, 0x03, 0x83
-ERR_RANGE, ERR_CHECKSUM, ERR_INSTRUCTION = 0x08, 0x10, 0x40
+ERR_RANGE, ERR_CHECKSUM, ERR_INSTRUCTION = (ERROR_FLAG[k] for k in ("range", "checksum", "instruction"))
 
 TABLE_SIZE = 50
-ADDR_MODEL, ADDR_ID, ADDR_GOAL, ADDR_PRESENT = 0, 3, 30, 36
-MODEL_AX12A = 12
+ADDR_GOAL, ADDR_PRESENT = ADDR_GOAL_POSITION, ADDR_PRESENT_POSITION
 #: Bytes the master cannot change: model, firmware, id, and 36..46 (present values,
 #: registered, moving). The id is fixed here: the bus is keyed by the ids it was made with.
 READ_ONLY = frozenset([0, 1, 2, ADDR_ID, *range(36, 47)])
@@ -111,7 +111,7 @@ def split_packets(buf: bytearray) -> list[tuple[int, int, bytes, bool]]:
     Returns (id, instruction, parameters, checksum_ok) per packet. Bytes before a header
     are dropped; an incomplete packet stays in ``buf``.
     """
-    out = []
+    out: list[tuple[int, int, bytes, bool]] = []
     while True:
         start = buf.find(HEADER)
         if start < 0:
@@ -144,12 +144,12 @@ class VirtualServoBus:
         self._corrupt_bytes = 0
         self._drop_until = 0.0
         self._lock = threading.Lock()
-        self._thread = None
+        self._thread: threading.Thread | None = None
         self._stop = threading.Event()
-        self._master = self._slave = None
-        self._wake_r = self._wake_w = None
-        self._slave_path = None
-        self._link = None
+        self._master = self._slave = -1     # the pty's and the wake pipe's fds, open from start() to stop()
+        self._wake_r = self._wake_w = -1
+        self._slave_path: str | None = None
+        self._link: str | None = None
         self.priority = None       # the answering thread's scheduling (runtime.core.realtime.raise_priority)
         self.packets_received = 0  # instruction packets parsed (any id, good or bad checksum)
         self.replies_sent = 0
@@ -178,6 +178,7 @@ class VirtualServoBus:
             os.unlink(link)
         elif os.path.exists(link):
             raise FileExistsError(f"{link} exists and is not a symlink; not replacing it")
+        assert self._slave_path is not None      # start() opened the pty first
         os.symlink(self._slave_path, link)
         self._link = link
 
