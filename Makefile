@@ -14,7 +14,7 @@ DERIVE_SRC := $(shell find derive -name '*.py' -o -name '*.jinja') $(shell find 
 # every file below generated/ and cpp/ (a wildcard would list the folder cpp/sim, not its files)
 BUILD_SRC := $(shell find generated cpp -type f) $(shell find runtime derive -name '*.py') CMakeLists.txt pyproject.toml
 
-.PHONY: all setup derive build selftest paper test test-fast mutants bench clean
+.PHONY: all setup derive build selftest paper lint test test-fast mutants bench clean
 
 all: paper
 
@@ -55,8 +55,16 @@ selftest: $(STAMPS)/build
 paper: selftest
 	$(VENV)/bin/tiltmrac paper --out runs/paper --force
 
-## test: every test (cross-checks, symbolic proofs, property tests, staleness, flights in real time)
-test: $(STAMPS)/build
+## lint: ruff (pyflakes, pycodestyle, isort, bugbear) over the tree, mypy over runtime/ and derive/,
+## and mypy's stubtest of generated/kernels*.pyi against the installed extensions (pyproject.toml;
+## the stubs' known differences from pybind11 in tools/stubtest-allowlist.txt); make test runs it
+lint: $(STAMPS)/build
+	$(VENV)/bin/ruff check --quiet .
+	$(VENV)/bin/mypy
+	$(PY) -m mypy.stubtest --allowlist tools/stubtest-allowlist.txt tiltmrac.kernels tiltmrac.kernels_f32
+
+## test: make lint, then every test (cross-checks, symbolic proofs, property tests, staleness, flights in real time)
+test: lint
 	$(PY) -m pytest -q
 
 ## test-fast: the suite without the tests marked slow (real-time flights, multi-process Dask, the long

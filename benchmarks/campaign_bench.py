@@ -57,8 +57,8 @@ def with_cluster(workers: int, jobs):
 
 
 def one_flight() -> float:
-    from tiltmrac.runtime.sim.flight import fly
     from tiltmrac.runtime.mission.scenario import load
+    from tiltmrac.runtime.sim.flight import fly
 
     with warnings.catch_warnings():
         warnings.simplefilter("ignore")
@@ -73,7 +73,7 @@ def measure(quick: bool) -> dict:
     cores = os.cpu_count() or 1
     out = {"cores": cores, "one_flight_s": one_flight(), "load_start": os.getloadavg()[0]}
     for w in (1, 2):
-        out[f"rate_{w}"] = 2 * n_rate / with_cluster(w, lambda c: campaign_on(c, n_rate, seed=w))
+        out[f"rate_{w}"] = 2 * n_rate / with_cluster(w, lambda c, w=w: campaign_on(c, n_rate, seed=w))
     t0 = time.perf_counter()
     from tiltmrac.runtime.campaign.driver import run_campaign
     with tempfile.TemporaryDirectory() as d:

@@ -41,7 +41,6 @@ import warnings
 from pathlib import Path
 
 import numpy as np
-
 from machine import cpu_name, write_section  # noqa: E402  (benchmarks/ is on sys.path when run as a script)
 
 ROOT = Path(__file__).resolve().parents[1]

@@ -92,8 +92,8 @@ def scenario_rates(path: Path) -> dict:
 
 def load_tiltmrac():
     """(fly, scenario) of the tiltmrac simulator; raises when it is not available."""
-    from tiltmrac.runtime.sim.flight import fly
     from tiltmrac.runtime.mission.scenario import load
+    from tiltmrac.runtime.sim.flight import fly
     path = ROOT / SCENARIO
     if not path.exists():
         raise FileNotFoundError(f"{SCENARIO} does not exist")

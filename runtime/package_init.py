@@ -5,7 +5,9 @@
 The runtime never imports sympy or casadi: those live in ``tiltmrac.derive``,
 which only ``make derive`` needs.
 """
-from .kernels import Command, Controller, Measurement, Reference
+# absolute: this file is tiltmrac/__init__.py once installed, and is also read (by make lint) as runtime/'s
+from tiltmrac.kernels import Command, Controller, Measurement, Reference
 
-__all__ = ["Command", "Controller", "Measurement", "Reference", "kernels", "kernels_f32"]
+# the two extensions are submodules: `from tiltmrac import *` imports them, `import tiltmrac` does not
+__all__ = ["Command", "Controller", "Measurement", "Reference", "kernels", "kernels_f32"]  # noqa: F822
 __version__ = "0.1.0"

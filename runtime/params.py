@@ -78,10 +78,12 @@ import math
 import numbers
 import os
 import warnings
+from pathlib import Path
 
 import numpy as np
+from numpy.typing import ArrayLike
 
-from tiltmrac import interface as _interface   # the field lists of derive/interface.py (generated)
+from tiltmrac import interface as _interface  # the field lists of derive/interface.py (generated)
 
 from .core.schema import InputError, did_you_mean, read_toml
 
@@ -128,7 +130,7 @@ class ParameterWarning(UserWarning):
 
 # ------------------------------------------------------------------ public API
 
-def load(path) -> dict:
+def load(path: str | Path) -> dict:
     """Read a TOML parameter file and return ``validate`` of its contents.
 
     path: str or os.PathLike. Raises ``ParameterError`` naming the file (and the
@@ -138,7 +140,7 @@ def load(path) -> dict:
     return _validate(read_toml(source, ParameterError), source, stacklevel=4)
 
 
-def validate(raw: dict, *, source=None) -> dict:
+def validate(raw: dict, *, source: object = None) -> dict:
     """Check a parameter dict and return the tr_params dict (see the module docstring).
 
     raw: mapping of field name -> value in the input forms of the module
@@ -183,7 +185,7 @@ def _validate(raw, source, stacklevel):
     return {name: out[name] for name in FIELDS}
 
 
-def reference_matrix(KP, KD) -> np.ndarray:
+def reference_matrix(KP: ArrayLike, KD: ArrayLike) -> np.ndarray:
     """A_ref of (25): [[0_6, 1_6], [-KP, -KD]], (12, 12), from KP, KD (6, 6)."""
     A = np.zeros((12, 12))
     A[:6, 6:] = np.eye(6)
@@ -192,14 +194,14 @@ def reference_matrix(KP, KD) -> np.ndarray:
     return A
 
 
-def lyapunov_p(KP, KD, Q1, *, source=None) -> np.ndarray:
+def lyapunov_p(KP: ArrayLike, KD: ArrayLike, Q1: ArrayLike, *, source: object = None) -> np.ndarray:
     """P (12, 12) of (40): 0 = A_ref^T P + P A_ref + Q1, symmetric PD.
 
     SciPy's ``solve_continuous_lyapunov(a, q)`` solves a X + X a^H = q, so (40)
     is a = A_ref^T, q = -Q1. The result is symmetrized; a residual of (40)
     above 1e-10 relative, or a P that is not PD, raises ``ParameterError``.
     """
-    from scipy.linalg import solve_continuous_lyapunov   # host-side only
+    from scipy.linalg import solve_continuous_lyapunov  # host-side only
 
     A = reference_matrix(KP, KD)
     Q1 = np.asarray(Q1, dtype=float)
@@ -217,7 +219,7 @@ def lyapunov_p(KP, KD, Q1, *, source=None) -> np.ndarray:
     return P
 
 
-def lyapunov_margin(KP, KD, M) -> float:
+def lyapunov_margin(KP: ArrayLike, KD: ArrayLike, M: ArrayLike) -> float:
     """Largest eigenvalue of A_ref^T M + M A_ref (symmetrized); KP, KD (6, 6), M (12, 12).
 
     Theorem 5.1 asks A_ref^T M + M A_ref <= 0 of the constraint weight M in (38): the
@@ -230,7 +232,7 @@ def lyapunov_margin(KP, KD, M) -> float:
     return float(np.max(np.linalg.eigvalsh(0.5 * (S + S.T))))
 
 
-def premise_holds(KP, KD, M) -> bool:
+def premise_holds(KP: ArrayLike, KD: ArrayLike, M: ArrayLike) -> bool:
     """True when A_ref^T M + M A_ref <= 0 to rounding (1e-12 of its largest entry, at least 1e-12)."""
     A = reference_matrix(KP, KD)
     M = np.asarray(M, dtype=float)
@@ -249,7 +251,7 @@ def premise_report(params: dict) -> str:
             f"(largest eigenvalue {lam:.4g})")
 
 
-def check_initial_error(params: dict, e0) -> None:
+def check_initial_error(params: dict, e0: ArrayLike) -> None:
     """Require the initial point (e0, theta0 - theta_bar) inside the constraint set (37).
 
     params: a dict returned by ``load``/``validate``. e0: (12,) initial tracking
@@ -286,7 +288,7 @@ def check_initial_error(params: dict, e0) -> None:
 
 # ------------------------------------------------------------------ parsing
 
-def off_block_mask():
+def off_block_mask() -> np.ndarray:
     """(39, 6) bool: the entries of Theta outside the structure of (18),
     Theta^T = blockdiag(Theta_tran (3 x 9), Theta_rot (3 x 30))."""
     rows, cols = np.indices((39, 6))
@@ -410,7 +412,7 @@ def _check_ranges(out, source):
     init computes P for diagonal gains; else a P of SciPy's that it accepts), so every range and
     cross-field rule has its one definition in C and its one wording. M = "P" stands in as
     P itself (1_12 where (40) has no solution: its own error follows)."""
-    from tiltmrac import kernels      # the compiled controller; imports neither sympy nor casadi
+    from tiltmrac import kernels  # the compiled controller; imports neither sympy nor casadi
 
     trial = {name: out[name] for name in FIELDS if name != "P" and name in out}
     if "M" not in trial:

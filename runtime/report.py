@@ -23,8 +23,10 @@ from __future__ import annotations
 import json
 import math
 import warnings
+from collections.abc import Iterable
 from dataclasses import dataclass
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 from matplotlib.figure import Figure
@@ -33,12 +35,12 @@ from matplotlib.patches import Patch
 
 from .core.jsonio import fmt as _fmt
 from .core.laws import LAW_LABEL, LAW_STYLE, LAWS
-from .core.logio import RunDirError, read_run
+from .core.logio import FlightLog, RunDirError, read_run
 from .core.metrics import metrics as run_metrics
 from .mission.reference import PAPER_DURATION
 
 #: The reference's style: black dashed, which no law's style (core/laws.py) uses.
-REF_STYLE = {"color": "black", "linestyle": (0, (4, 3)), "linewidth": 1.2}
+REF_STYLE: dict[str, Any] = {"color": "black", "linestyle": (0, (4, 3)), "linewidth": 1.2}   # Line2D keywords
 
 #: Table I of the paper ("Comparison of the performances of the proposed adaptive
 #: law (46) and e-modification of MRAC law (47)"), transcribed exactly as printed, one row a
@@ -99,7 +101,7 @@ class Run:
     """One flown scenario: where it was read from, its log and its metrics."""
 
     dir: Path
-    log: object
+    log: FlightLog
     metrics: dict
 
     @property
@@ -123,7 +125,7 @@ class Run:
 
 # ----------------------------------------------------------------------------- loading
 
-def load_run(d) -> Run:
+def load_run(d: str | Path) -> Run:
     """Read one run directory; errors (logio.RunDirError, FileNotFoundError) name the file and the problem."""
     d = Path(d)
     if not (d / "log.parquet").is_file():
@@ -158,7 +160,7 @@ def _check_metrics(path, metrics: dict) -> None:
             raise RunDirError(None, source=path, reason=f"{key!r} must be a number or null, got {value!r:.60}")
 
 
-def load_runs(dirs) -> list[Run]:
+def load_runs(dirs: Iterable[str | Path]) -> list[Run]:
     """Read every directory, one run per law, in the law registry's order (core/laws.py)."""
     if not dirs:
         raise RunDirError(None, "make_report needs at least one run directory")
@@ -207,21 +209,21 @@ def _first_time(t: np.ndarray, mask: np.ndarray):
     return float(t[idx[0]]) if idx.size else None
 
 
-def taut_time(run: Run):
+def taut_time(run: Run) -> float | None:
     """First t with rope tension > 0 (metrics' t_taut_s when given)."""
     if "t_taut_s" in run.metrics:
         return run.metrics["t_taut_s"]
     return _first_time(run.col("t"), run.col("rope_tension") > 0)
 
 
-def first_violation(run: Run):
+def first_violation(run: Run) -> float | None:
     """First t with h <= 0 (metrics' h_first_violation_s when given)."""
     if "h_first_violation_s" in run.metrics:
         return run.metrics["h_first_violation_s"]
     return _first_time(run.col("t"), run.col("h") <= 0)
 
 
-def h_min(run: Run):
+def h_min(run: Run) -> float | None:
     """Smallest h over the logged samples (metrics' h_min when given)."""
     if "h_min" in run.metrics:
         return run.metrics["h_min"]
@@ -455,7 +457,7 @@ def _num(x):
     return x if math.isfinite(x) else None
 
 
-def rel_diff_pct(v46, v47):
+def rel_diff_pct(v46: float | None, v47: float | None) -> float | None:
     """((47) − (46)) / (46) in %, the paper's Difference; None when undefined."""
     v46, v47 = _num(v46), _num(v47)
     if v46 is None or v47 is None or v46 == 0.0:
@@ -498,7 +500,7 @@ def comparison(runs: list[Run]) -> list[dict]:
         vals = {law: v for law, v in vals.items() if v is not None}
         if not vals:
             continue
-        best = min(vals, key=vals.get)
+        best = min(vals, key=lambda law: vals[law])
         others = {law: rel_diff_pct(vals[best], v) for law, v in vals.items() if law != best}
         out.append({"key": key, "best": best, "best_value": vals[best], "values": vals,
                     "others_larger_pct": others})
@@ -600,7 +602,7 @@ def _comparison_md(runs: list[Run], comp: list[dict]) -> list[str]:
     return lines
 
 
-def table1_markdown(runs: list[Run], rows, found, comp) -> str:
+def table1_markdown(runs: list[Run], rows: list, found: list, comp: list) -> str:
     """The whole table1.md text."""
     names = ", ".join(sorted({r.log.scenario for r in runs}))
     origin = _origin(runs)
@@ -613,7 +615,7 @@ def table1_markdown(runs: list[Run], rows, found, comp) -> str:
 
 # ----------------------------------------------------------------------------- entry point
 
-def make_report(dirs, out) -> list[Path]:
+def make_report(dirs: Iterable[str | Path], out: str | Path) -> list[Path]:
     """Draw Figs. 4-10 and write table1.md and summary.json for the runs in dirs.
 
     dirs: run directories (each with log.parquet), at most one per law.

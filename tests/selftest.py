@@ -14,6 +14,7 @@ sys.path[:0] = [str(Path(__file__).resolve().parent), str(Path(__file__).resolve
 
 from crosscheck import worst_error  # noqa: E402
 from sampling import KERNEL_NAMES  # noqa: E402
+
 from tiltmrac import kernels, kernels_f32  # noqa: E402
 
 TOL = {"double": 1e-10, "float": 1e-4}

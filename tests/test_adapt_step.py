@@ -11,9 +11,9 @@ import math
 
 import numpy as np
 import pytest
+from controller_fixtures import paper_params, spin_rates
 
 import tiltmrac
-from controller_fixtures import paper_params, spin_rates
 from tiltmrac import kernels
 
 DT = 1 / 150

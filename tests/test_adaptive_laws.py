@@ -7,8 +7,8 @@ Gamma^-1 weight of dTheta in h.
 """
 import numpy as np
 import pytest
-
 from sampling import mrac_point, regressor_vec
+
 from tiltmrac import kernels
 
 RNG_SEEDS = range(20)

@@ -30,12 +30,12 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+from controller_fixtures import paper_params, spin_rates
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
+from oracle.paper import allocation_matrix, tilt_matrix
 
 import tiltmrac
-from controller_fixtures import paper_params, spin_rates
-from oracle.paper import allocation_matrix, tilt_matrix
 from tiltmrac import kernels, kernels_f32
 from tiltmrac.runtime import params as runtime_params
 

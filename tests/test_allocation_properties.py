@@ -29,10 +29,10 @@ import numpy as np
 import pytest
 from hypothesis import HealthCheck, assume, given, settings
 from hypothesis import strategies as st
+from oracle.paper import tilt_matrix  # A(alpha) (8, 4) of (29)
 from scipy.optimize import lsq_linear
 
 from tiltmrac import kernels
-from oracle.paper import tilt_matrix  # A(alpha) (8, 4) of (29)
 
 # ---------------------------------------------------------------------------
 # helpers

@@ -11,10 +11,10 @@ import numpy as np
 import pytest
 
 from tiltmrac.runtime.flight.autopilot import Autopilot, MavlinkAutopilot
-from tiltmrac.runtime.link.frames import wrap_angle
-from tiltmrac.runtime.link.mavlink_link import mavlink, open_link
 from tiltmrac.runtime.flight.mocap import MocapReceiver
 from tiltmrac.runtime.flight.thrust_map import ThrustMap
+from tiltmrac.runtime.link.frames import wrap_angle
+from tiltmrac.runtime.link.mavlink_link import mavlink, open_link
 from tiltmrac.runtime.sitl.autopilot import VirtualAutopilot
 from tiltmrac.runtime.sitl.mocap import VirtualGroundStation
 
@@ -72,7 +72,7 @@ def test_attitude_round_trip_in_our_frame(autopilot_pair):
         euler = np.array([RNG.uniform(-3.1, 3.1), RNG.uniform(-1.5, 1.5), RNG.uniform(-3.1, 3.1)])
         omega = RNG.standard_normal(3)
         va.send_state(0.01 * k, euler, omega)
-        assert wait_for(lambda: (ap.update(5.0 + k), ap.attitude)[1].t == 5.0 + k)
+        assert wait_for(lambda k=k: (ap.update(5.0 + k), ap.attitude)[1].t == 5.0 + k)
         got = ap.attitude
         assert got.time_boot_ms == 10 * k
         np.testing.assert_allclose(wrap_angle(got.euler - euler), 0.0, atol=4 * F32_EPS * math.pi)
@@ -112,7 +112,7 @@ def test_thrusts_round_trip_to_the_virtual_motors(autopilot_pair):
     for k in range(10):
         T = RNG.uniform(0.0, T_MAX, 4)
         n_sent = ap.send_thrusts(T)
-        assert wait_for(lambda: np.array_equal(va.latest_controls(1.0 + k)[0], n_sent.astype(np.float32)))
+        assert wait_for(lambda k=k, n_sent=n_sent: np.array_equal(va.latest_controls(1.0 + k)[0], n_sent.astype(np.float32)))
         n_got, age = va.latest_controls(1.0 + k)
         assert age == 0.0
         np.testing.assert_allclose(ap.thrust_map.thrust(n_got), T, rtol=4 * F32_EPS, atol=4 * F32_EPS * T_MAX)

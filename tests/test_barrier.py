@@ -9,9 +9,9 @@ import pytest
 
 from tiltmrac import kernels
 from tiltmrac.runtime import params
-from tiltmrac.runtime.sim.flight import fly
 from tiltmrac.runtime.core.metrics import metrics
 from tiltmrac.runtime.mission.scenario import EXTENDS, ScenarioError, load
+from tiltmrac.runtime.sim.flight import fly
 
 ROOT = Path(__file__).resolve().parents[1]
 CONFIG = ROOT / "configs" / "paper.toml"

@@ -58,7 +58,7 @@ def run_c(exe, cases):
     out = subprocess.run([exe], input="\n".join(lines) + "\n", capture_output=True,
                          text=True, check=True).stdout.split("\n")
     res = []
-    for (A, _, _, _), line in zip(cases, out):
+    for _case, line in zip(cases, out):
         tok = line.split()
         rc = int(tok[0])
         res.append((rc, np.array([float(t) for t in tok[1:]]) if rc == 0 else None))

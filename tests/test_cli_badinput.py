@@ -6,11 +6,10 @@ from __future__ import annotations
 import json
 import os
 import shutil
-from pathlib import Path
 
 import pytest
-
 from cli_inputs import PAPER, assert_one_line_error, run_main, snapshot, write_fly_config
+
 from tiltmrac.runtime import cli
 from tiltmrac.runtime.core.exit_codes import ExitCode
 from tiltmrac.runtime.mission import scenario as S

@@ -10,8 +10,8 @@ from pathlib import Path
 
 import numpy as np
 import pytest
-
 from cli_inputs import PAPER, ROOT, assert_one_line_error, fly_config_text, run_main, snapshot, write_fly_config
+
 from tiltmrac.runtime import cli
 from tiltmrac.runtime.core import logio
 

@@ -18,10 +18,10 @@ import tempfile
 import tomllib
 from pathlib import Path
 
+from cli_inputs import PAPER, fly_config_text, run_main, snapshot, toml_dumps
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
-from cli_inputs import PAPER, fly_config_text, run_main, snapshot, toml_dumps
 from tiltmrac.runtime.flight import config as C
 from tiltmrac.runtime.mission import scenario as S
 

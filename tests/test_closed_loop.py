@@ -8,8 +8,8 @@ The printed (26) lacks the Gamma_dot omega part of the Delta M term.
 """
 import numpy as np
 import pytest
+from sampling import pose, pose_rate, prop_inertia, propellers, spd
 
-from sampling import pose, pose_rate, propellers, prop_inertia, spd
 from tiltmrac import kernels
 
 

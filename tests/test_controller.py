@@ -1,9 +1,9 @@
 """The control step's wiring: each stage equals the generated kernel it calls."""
 import numpy as np
 import pytest
+from controller_fixtures import paper_params, spin_rates
 
 import tiltmrac
-from controller_fixtures import paper_params, spin_rates
 from tiltmrac import kernels
 
 

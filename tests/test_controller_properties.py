@@ -91,10 +91,10 @@ import pytest
 import scipy.linalg as sl
 from hypothesis import HealthCheck, Phase, given, settings
 from hypothesis import strategies as st
+from oracle.paper import tilt_matrix  # A(alpha) (8, 4) of (29)
 
 import tiltmrac
 from tiltmrac import kernels as K
-from oracle.paper import tilt_matrix  # A(alpha) (8, 4) of (29)
 
 try:  # the float build (firmware precision); older builds could not import both
     from tiltmrac import kernels_f32 as K32
@@ -323,7 +323,7 @@ class Harness:
         return cond
 
     def step(self, t, md, rd):
-        par, ctrl = self.par, self.ctrl
+        ctrl = self.ctrl
         m, r = to_meas(md, self.mod), to_ref(rd, self.mod)
         md, rd = read_back(m, r)
         t = self.n(float(t))

@@ -7,9 +7,9 @@ given to both sides).
 import zlib
 
 import pytest
-
 from crosscheck import worst_error
 from sampling import KERNEL_NAMES
+
 from tiltmrac import kernels, kernels_f32
 
 N_POINTS = 1000

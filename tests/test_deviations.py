@@ -14,10 +14,10 @@ import numpy as np
 import pytest
 
 from tiltmrac.runtime import params
-from tiltmrac.runtime.sim.flight import fly
 from tiltmrac.runtime.core.metrics import metrics
 from tiltmrac.runtime.mission.reference import minimum_jerk
 from tiltmrac.runtime.mission.scenario import load
+from tiltmrac.runtime.sim.flight import fly
 
 PAPER = Path(__file__).resolve().parents[1] / "scenarios" / "paper_cart.toml"
 #: Section VI: peak thrust 92.56 % (46) and 96.68 % (47) of the available; F_X L-inf 10.76 N (46).

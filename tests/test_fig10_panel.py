@@ -10,10 +10,9 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from tiltmrac.runtime import params
-from tiltmrac.runtime import report
-from tiltmrac.runtime.sim.flight import fly
+from tiltmrac.runtime import params, report
 from tiltmrac.runtime.mission.scenario import load
+from tiltmrac.runtime.sim.flight import fly
 
 PAPER = Path(__file__).resolve().parents[1] / "scenarios" / "paper_cart.toml"
 

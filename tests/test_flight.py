@@ -8,9 +8,9 @@ import math
 import numpy as np
 import pytest
 
-from tiltmrac.runtime.sim.flight import fly
 from tiltmrac.runtime.core.metrics import metrics
 from tiltmrac.runtime.mission.scenario import load
+from tiltmrac.runtime.sim.flight import fly
 
 SCENARIO = "scenarios/paper_cart.toml"
 pytestmark = pytest.mark.filterwarnings("ignore::tiltmrac.runtime.params.ParameterWarning")

@@ -12,9 +12,9 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from tiltmrac.runtime.flight import flightlog as F
 from tiltmrac.runtime.core import logio
 from tiltmrac.runtime.core import metrics as M
+from tiltmrac.runtime.flight import flightlog as F
 
 T_MAX = 10.0
 HZ = 150.0
@@ -99,6 +99,7 @@ def test_real_flight_metrics_are_not_null(tmp_path):
     """sitl + fly, 3 s of the README mission: every norm of Table I is a number, and the position
     error is that of the flying rows with finite q (computed here from the log by hand)."""
     from test_flying_e2e import Sitl, norms
+
     from tiltmrac.runtime.flight import app
 
     sitl = Sitl(tmp_path, 12.0)

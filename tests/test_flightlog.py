@@ -2,7 +2,6 @@
 lacks, a kill -9 loses at most the last 0.1 s, a stream cut anywhere is recovered, the report
 reads a flight, and the loop statistics are the hand-computed percentiles."""
 import json
-import os
 import signal
 import subprocess
 import sys
@@ -12,9 +11,9 @@ import time
 import numpy as np
 import pytest
 
-from tiltmrac.runtime.flight import flightlog as F
 from tiltmrac.runtime.core import logio
 from tiltmrac.runtime.core import metrics as M
+from tiltmrac.runtime.flight import flightlog as F
 
 #: Row i of the tests, the same in the test process and in the child that is killed:
 #: every float column a distinct value (some -0.0, inf, NaN), a few left out of each row

@@ -17,8 +17,8 @@ import pytest
 from tiltmrac.runtime.flight import app
 from tiltmrac.runtime.flight.autopilot import MavlinkAutopilot
 from tiltmrac.runtime.flight.flightlog import EVENTS, EventTally, FlightRecorder, read_events
-from tiltmrac.runtime.link.mavlink_link import MAX_DATAGRAMS_PER_POLL, mavlink, open_link, screen
 from tiltmrac.runtime.flight.thrust_map import ThrustMap
+from tiltmrac.runtime.link.mavlink_link import MAX_DATAGRAMS_PER_POLL, mavlink, open_link, screen
 
 ROOT = Path(__file__).resolve().parents[1]
 FLOODER = str(ROOT / "tests" / "flooder.py")

@@ -11,8 +11,8 @@ from types import SimpleNamespace
 
 import numpy as np
 import pytest
-
 from test_runner import CONFIG, FakeAutopilot, FakeMocap, FakeServos, Recorder, fly_for
+
 from tiltmrac.runtime import cli
 from tiltmrac.runtime.core.exit_codes import ExitCode
 from tiltmrac.runtime.flight import app

@@ -17,11 +17,11 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from tiltmrac.runtime.flight import app
-from tiltmrac.runtime.sim.flight import fly as simulate
 from tiltmrac.runtime.core.logio import read_run
 from tiltmrac.runtime.core.metrics import metrics
+from tiltmrac.runtime.flight import app
 from tiltmrac.runtime.mission.scenario import load
+from tiltmrac.runtime.sim.flight import fly as simulate
 
 ROOT = Path(__file__).resolve().parents[1]
 SCENARIO = str(ROOT / "scenarios" / "paper_cart.toml")

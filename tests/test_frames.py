@@ -4,9 +4,17 @@ import math
 import numpy as np
 import pytest
 
-from tiltmrac.runtime.link.frames import (C, attitude_from_mavlink, attitude_to_mavlink, ned_to_ours,
-                                            ours_to_ned, quaternion_from_euler, rotation_from_quaternion,
-                                            rotation_zyx, wrap_angle)
+from tiltmrac.runtime.link.frames import (
+    C,
+    attitude_from_mavlink,
+    attitude_to_mavlink,
+    ned_to_ours,
+    ours_to_ned,
+    quaternion_from_euler,
+    rotation_from_quaternion,
+    rotation_zyx,
+    wrap_angle,
+)
 
 RNG = np.random.default_rng(20240611)
 

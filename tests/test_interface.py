@@ -15,7 +15,6 @@ import sysconfig
 from pathlib import Path
 
 import numpy as np
-import pytest
 
 import tiltmrac
 from tiltmrac import kernels, kernels_f32

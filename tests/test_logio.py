@@ -8,7 +8,8 @@ import numpy as np
 import pyarrow.parquet as pq
 import pytest
 
-from tiltmrac.runtime.core import logio, metrics as M
+from tiltmrac.runtime.core import logio
+from tiltmrac.runtime.core import metrics as M
 from tiltmrac.runtime.mission import scenario as S
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -123,7 +124,7 @@ def test_json_files_are_strict_json(tmp_path, paper):
     write_run(tmp_path, log, paper)
     for name in ("run.json", "metrics.json"):
         text = (tmp_path / name).read_text()
-        json.loads(text, parse_constant=lambda c: pytest.fail(f"{name} holds {c}"))
+        json.loads(text, parse_constant=lambda c, name=name: pytest.fail(f"{name} holds {c}"))
     assert json.loads((tmp_path / "metrics.json").read_text())["pos_err_L2"] is None
 
 

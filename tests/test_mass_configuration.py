@@ -15,8 +15,8 @@ import pytest
 
 import tiltmrac
 from tiltmrac.runtime import params
-from tiltmrac.runtime.sim.flight import fly
 from tiltmrac.runtime.mission.scenario import load
+from tiltmrac.runtime.sim.flight import fly
 
 ROOT = Path(__file__).resolve().parents[1]
 CONFIG = ROOT / "configs" / "paper.toml"

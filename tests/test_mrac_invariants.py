@@ -11,9 +11,9 @@ invariant c moves the step well above rounding.
 import numpy as np
 import pytest
 import sympy as sp
+from sampling import sample
 
 from derive import mrac
-from sampling import sample
 from tiltmrac import kernels
 
 

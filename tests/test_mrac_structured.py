@@ -8,10 +8,10 @@ CasADi kernels mrac_rk4 / emod_rk4 and the oracle.
 import numpy as np
 import pytest
 import sympy as sp
-
-from derive import mrac
 from oracle import paper
 from sampling import sample
+
+from derive import mrac
 from tiltmrac import kernels
 
 

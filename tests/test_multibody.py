@@ -7,11 +7,11 @@ matrix and forcing, thrust and drag loads included, to 1e-9.
 """
 import numpy as np
 import pytest
-
 from multibody.kane import build_model
-from sampling import gamma_matrix, pose, propellers, prop_inertia, spd
-from tiltmrac import kernels
 from oracle.paper import tilt_matrix  # A(alpha) (8, 4) of (29)
+from sampling import gamma_matrix, pose, prop_inertia, propellers, spd
+
+from tiltmrac import kernels
 
 N_STATES = 200
 
@@ -93,10 +93,12 @@ def test_rotor_terms_use_central_inertia(model):
     assert np.max(np.abs(F_parallel_axis - Fk)) > 1e-3 * np.max(np.abs(Fk))
 
 
-def plant_equations(params, q, v, omega, prop, T, F_ext=np.zeros(3), r_ext=np.zeros(3)):
+def plant_equations(params, q, v, omega, prop, T, F_ext=None, r_ext=None):
     """(M_k, F_k) of the simulator's generated plant (derive/plant.py -> tr_plant_dynamics)."""
     p = params
     u = np.r_[v, omega]
+    F_ext = np.zeros(3) if F_ext is None else F_ext
+    r_ext = np.zeros(3) if r_ext is None else r_ext
     return kernels.plant_dynamics(q, u, p["m_f"], p["r_f"], p["I_f"], p["m_p"], p["J"], p["Lx"], p["Ly"],
                                   p["Lz"], p["k_T"], p["g"], prop, T, F_ext, r_ext)
 

@@ -11,16 +11,16 @@ import tomllib
 
 import numpy as np
 import pytest
+from controller_fixtures import paper_params, spin_rates
 
 import tiltmrac
-from controller_fixtures import paper_params, spin_rates
 from tiltmrac import kernels
 from tiltmrac.runtime import params
 from tiltmrac.runtime.campaign.draws import draw, overrides, parse_vary
 from tiltmrac.runtime.campaign.driver import fly_draw
-from tiltmrac.runtime.sim import flight
 from tiltmrac.runtime.core.metrics import metrics
 from tiltmrac.runtime.mission.scenario import ScenarioError, load
+from tiltmrac.runtime.sim import flight
 
 SCENARIO = "scenarios/paper_cart.toml"
 pytestmark = pytest.mark.filterwarnings("ignore::tiltmrac.runtime.params.ParameterWarning")

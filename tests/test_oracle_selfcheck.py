@@ -341,7 +341,9 @@ def test_mrac_rk4_convergence_and_hmin():
     h0 = P.constraint_h(e, that - tbar, M, gamma, hmax)
     assert hmin <= h0 + 1e-12
     f = lambda th: P.mrac_rhs(th, *args)
-    k1 = f(that); k2 = f(that + dt / 2 * k1); k3 = f(that + dt / 2 * k2)
+    k1 = f(that)
+    k2 = f(that + dt / 2 * k1)
+    k3 = f(that + dt / 2 * k2)
     stages = [that, that + dt / 2 * k1, that + dt / 2 * k2, that + dt * k3]
     hs = [P.constraint_h(e, s - tbar, M, gamma, hmax) for s in stages]
     assert np.isclose(hmin, min(hs))

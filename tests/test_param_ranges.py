@@ -10,11 +10,11 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+from controller_fixtures import paper_params
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
 import tiltmrac
-from controller_fixtures import paper_params
 from tiltmrac import kernels
 from tiltmrac.runtime import params
 

@@ -83,7 +83,7 @@ def test_phi_ddot_ref_reaches_v_tran_through_r_c():
         for hz in (1.0, 3.0):
             par = dict(base, r_C=np.array([0.0, 0.0, r_z]), phi_filter_hz=hz)
             runs[(r_z, hz)] = held_loop(par)
-    (p0a, c0a), (p0b, c0b) = runs[(0.0, 1.0)], runs[(0.0, 3.0)]
+    (p0a, _), (p0b, _) = runs[(0.0, 1.0)], runs[(0.0, 3.0)]
     assert np.array_equal(p0a, p0b)                      # without r_C, phi_ref_ddot never reaches v_tran
     (pa, _), (pb, _) = runs[(0.005, 1.0)], runs[(0.005, 3.0)]
     assert np.max(np.abs(pa[:60] - pb[:60])) > 1e-4      # with r_C it does, through the filter

@@ -15,11 +15,11 @@ import pytest
 from tiltmrac import kernels
 
 try:
-    from tiltmrac.runtime.sim import Plant, paper_mission, tilt_matrix
     from tiltmrac.runtime.mission import reference
+    from tiltmrac.runtime.sim import Plant, paper_mission, tilt_matrix
 except ImportError:   # the package not rebuilt yet: the sources (tests/conftest.py puts the root on sys.path)
-    from runtime.sim import Plant, paper_mission, tilt_matrix
     from runtime.mission import reference
+    from runtime.sim import Plant, paper_mission, tilt_matrix
 
 # The controller's nominal model of the paper (Section VI-A, decision D-12) and a
 # two-blade propeller inertia (blade along x).
@@ -39,11 +39,12 @@ def fly(plant, T, alpha, seconds, dt=DT):
     return plant
 
 
-def com_momenta(plant, h_rel=np.zeros(3)):
+def com_momenta(plant, h_rel=None):
     """Linear momentum (3,), angular momentum about the centre of mass (3,), both inertial,
     and the kinetic energy of the rigid body 1/2 xi^T M xi (h_rel: rotors' relative
     angular momentum, body frame)."""
     q, y = plant.q, plant.y
+    h_rel = np.zeros(3) if h_rel is None else h_rel
     v, w = y[6:9], y[9:12]
     R = kernels.rotation(q)
     r, m = plant.r_C, plant.m

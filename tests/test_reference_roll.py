@@ -1,7 +1,8 @@
 """The reference roll angle (12)-(15) and its implicit loop (errata 9, 10)."""
 import numpy as np
 import pytest
-from hypothesis import given, settings, strategies as st
+from hypothesis import given, settings
+from hypothesis import strategies as st
 
 from tiltmrac import kernels
 

@@ -3,7 +3,7 @@ clock, on fake links and fake clocks (no sockets, no waiting); docs/flying.md, "
 and "Real time under load"."""
 import numpy as np
 import pytest
-from test_runner import fly_for, follow_reference, failsafes, runner
+from test_runner import failsafes, fly_for, follow_reference, runner
 
 from tiltmrac.runtime.flight.runner import BLIND_HOLD_S, LAND_TIMEOUT_S, MOCAP_FRESH_SAMPLES, MODE
 from tiltmrac.runtime.mission.scenario import load

@@ -11,8 +11,8 @@ import numpy as np
 import pytest
 
 from tiltmrac.runtime import params as P
-from tiltmrac.runtime.mission import scenario as S
 from tiltmrac.runtime.core.geometry import frame_properties
+from tiltmrac.runtime.mission import scenario as S
 from tiltmrac.runtime.mission.reference import minimum_jerk, paper_mission
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -280,7 +280,7 @@ def test_unknown_section_is_named(raw):
 
 
 def _every_key():
-    for section, rules in S.SCHEMA.items():
+    for section in S.SCHEMA:
         for key in S._known_keys(section):
             if key not in ("P",):
                 yield section, key

@@ -14,8 +14,8 @@ import tomllib
 from pathlib import Path
 
 import pytest
-
 from cli_inputs import fly_config_text, toml_dumps
+
 from tiltmrac.runtime import params as P
 from tiltmrac.runtime.campaign.draws import DrawError, parse_vary
 from tiltmrac.runtime.campaign.driver import CampaignError

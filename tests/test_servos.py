@@ -11,8 +11,7 @@ import time
 import numpy as np
 import pytest
 
-from tiltmrac.runtime.flight.servos import (RAD_PER_TICK, ServoBus, ServoBusError,
-                                            error_names)
+from tiltmrac.runtime.flight.servos import RAD_PER_TICK, ServoBus, ServoBusError, error_names
 from tiltmrac.runtime.sitl import servos as vs
 from tiltmrac.runtime.sitl.servos import VirtualServoBus, make_packet, split_packets
 

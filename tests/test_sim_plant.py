@@ -12,8 +12,8 @@ import numpy as np
 import pytest
 
 from tiltmrac import kernels
-from tiltmrac.runtime.sim import flight
 from tiltmrac.runtime.mission.scenario import load
+from tiltmrac.runtime.sim import flight
 
 SCENARIO = "scenarios/paper_cart.toml"
 pytestmark = pytest.mark.filterwarnings("ignore::tiltmrac.runtime.params.ParameterWarning")

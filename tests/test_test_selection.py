@@ -4,9 +4,8 @@ import subprocess
 import sys
 from pathlib import Path
 
-import pytest
-
 import conftest
+import pytest
 
 ROOT = Path(__file__).resolve().parents[1]
 #: the modules that fly in real time through sockets, ptys and processes (docs/flying.md)

@@ -35,6 +35,7 @@ import sys
 import time
 import warnings
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 from matplotlib.figure import Figure
@@ -107,7 +108,7 @@ def rate_cells(runs: Path, h_max: float) -> dict:
                 _rate_sets(r) + [f"controller.h_max={h_max!r}"], ["crmrac", "emod"]) for r in RATES_HZ}
 
 
-def fly_cells(cells: list, n: int, client) -> None:
+def fly_cells(cells: list, n: int, client: Any) -> None:
     """Fly every cell as a campaign (runtime/campaign/driver.py: the same task ``fly_draw``, parts,
     campaign.json and runs.parquet as ``tiltmrac campaign``), all cells' runs queued at once on one
     client so that the workers never wait for a cell to finish; a rerun flies only missing parts."""
@@ -167,7 +168,7 @@ def hover_sets(duration_s: float = HOVER_S) -> list:
     return [f"duration_s={duration_s!r}", f"reference.waypoints=[{wp % 0.0}, {wp % duration_s}]"]
 
 
-def drift(t, y, window_s: float = 30.0) -> dict:
+def drift(t: np.ndarray, y: np.ndarray, window_s: float = 30.0) -> dict:
     """Mean of y over the first and the last window_s, and the least-squares slope (per 100 s)."""
     first, last = y[t <= t[0] + window_s], y[t >= t[-1] - window_s]
     slope = float(np.polyfit(t, y, 1)[0]) * 100.0 if t.size > 2 else math.nan
@@ -251,7 +252,7 @@ def _quiet_params(sc, law):
 AXES = ("x", "y", "z", "roll", "pitch", "yaw")
 
 
-def replay_w_emod(scenario, log) -> dict:
+def replay_w_emod(scenario: Any, log: Any) -> dict:
     """w = -Theta_hat^T Phi (n, 6) of a (47) flight, replayed from its log.
 
     Phi from the logged (true) q, q_dot (the controller's from measured ones: noise and delay
@@ -283,7 +284,7 @@ def replay_w_emod(scenario, log) -> dict:
     return {"w": w, "dtheta_norm": norm, "feedback": fb}
 
 
-def w_share(scenario_path=SCENARIOS["1_12"]) -> dict:
+def w_share(scenario_path: str | Path = SCENARIOS["1_12"]) -> dict:
     """Per axis, over the nominal (47) flight: RMS w (m/s^2, rad/s^2), RMS K_P e + K_D e_dot,
     their ratio, and the replay's largest |dtheta_norm - logged| (the replay's fidelity)."""
     sc, log, mt = _fly(scenario_path, [], "emod")
@@ -291,7 +292,7 @@ def w_share(scenario_path=SCENARIOS["1_12"]) -> dict:
     c = log.columns
     taut = c["rope_tension"] > 0
     rms = lambda x: float(np.sqrt(np.mean(x ** 2)))   # noqa: E731
-    axes = {}
+    axes: dict[str, dict] = {}
     for i, a in enumerate(AXES):
         axes[a] = {"w_rms": rms(r["w"][:, i]), "feedback_rms": rms(r["feedback"][:, i]),
                    "w_rms_taut": rms(r["w"][taut, i]) if taut.any() else None}
@@ -310,7 +311,7 @@ def cell_numbers(d: Path) -> dict:
     cols, _ = read_runs(d)
     cols = normalize(cols)
     ok = np.array([e is None for e in cols["error"]])
-    out = {}
+    out: dict[str, object] = {}
     for law in dict.fromkeys(cols["law"]):
         mine = (cols["law"] == law) & ok
         n = int(mine.sum())
@@ -328,7 +329,7 @@ def cell_numbers(d: Path) -> dict:
     return out
 
 
-def paired_difference(cols, ok) -> dict:
+def paired_difference(cols: dict[str, np.ndarray], ok: np.ndarray) -> dict:
     """(46) - (47) per draw: pos_err_Linf (m) and pitch_Linf_deg (deg) percentiles over draws both
     completed; draws where exactly one law left the set."""
     def by_run(law):
@@ -472,7 +473,7 @@ def _per_cell(grid: dict, header: str, rows) -> list[str]:
     return lines
 
 
-def lowest_clean(grid: dict, m: str, law: str):
+def lowest_clean(grid: dict, m: str, law: str) -> float | None:
     """The smallest h_max of H_MAX down to which law never left C on any draw (M = m), or None."""
     best = None
     for h in H_MAX:
@@ -637,7 +638,7 @@ def _log(msg):
     print(msg, file=sys.stderr, flush=True)
 
 
-def main(argv=None) -> int:
+def main(argv: list[str] | None = None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
     ap.add_argument("--n", type=int, default=N_DEFAULT, help=f"draws per cell (default {N_DEFAULT})")
     ap.add_argument("--runs", default="runs/barrier-study", help="campaign directories (a rerun resumes)")

@@ -115,20 +115,21 @@ def _check_magnitude(text, reach):
                         "(the summary squares them)")
 
 
-def draw(varies, seed: int, run: int) -> tuple[dict, int]:
+def draw(varies: list, seed: int, run: int) -> tuple[dict, int]:
     """({column: value} of run `run`, the run's noise seed): reproducible from (seed, run)."""
     rng = np.random.default_rng([int(seed), int(run)])
     values = {v.column: v.sample(rng) for v in varies}
     return values, int(rng.integers(0, 2 ** 31 - 1))
 
 
-def overrides(varies, values: dict, base: dict) -> list[str]:
+def overrides(varies: list, values: dict, base: dict) -> list[str]:
     """--set texts that put the drawn values into a scenario whose TOML dict is ``base``.
 
     base: ``Scenario.to_toml_dict()`` of the unmodified scenario (for the vector and matrix
     keys whose one component is drawn).
     """
-    out, whole = [], {}
+    out: list = []
+    whole: dict = {}
     for v in varies:
         x = values[v.column]
         if not v.index:
@@ -152,5 +153,5 @@ def _set(arr, v, x):
             arr[v.index[::-1]] = x               # an inertia stays symmetric
     except IndexError:
         raise DrawError(None, source=f"--vary {v.text!r}",
-                        reason=f"index {list(v.index)} is outside {v.key} of shape {arr.shape}")
+                        reason=f"index {list(v.index)} is outside {v.key} of shape {arr.shape}") from None
     return arr

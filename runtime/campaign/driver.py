@@ -23,7 +23,9 @@ import math
 import os
 import time
 import warnings
+from collections.abc import Callable, Iterable, Sequence
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 
@@ -46,8 +48,8 @@ class CampaignError(InputError):
 
 def fly_draw(scenario_path: str, base_overrides: list, vary_texts: list, seed: int, run: int, laws: list) -> list:
     """The rows of one draw: one dict per law (drawn values, every metric, failure, error)."""
-    from ..sim.flight import fly
     from ..core.metrics import metrics
+    from ..sim.flight import fly
 
     varies = [parse_vary(t) for t in vary_texts]
     values, noise_seed = draw(varies, seed, run)
@@ -113,7 +115,7 @@ def check_or_write_meta(out: Path, meta: dict) -> None:
     path.write_text(json.dumps(meta, indent=1))
 
 
-def same_campaign(out: Path, meta: dict):
+def same_campaign(out: Path, meta: dict) -> dict | None:
     """The campaign.json of ``out`` if it holds this campaign (all but n equal), None if ``out`` is new or empty.
 
     Raises CampaignError for a directory that holds anything else: another campaign,
@@ -123,7 +125,7 @@ def same_campaign(out: Path, meta: dict):
     if not path.exists():
         if out.exists() and (not out.is_dir() or any(out.iterdir())):
             raise CampaignError(None, source=f"--out {out}",
-                                reason=f"exists and holds no campaign (no campaign.json); choose a new "
+                                reason="exists and holds no campaign (no campaign.json); choose a new "
                                 "directory or pass --force to replace it")
         return None
     try:
@@ -142,7 +144,7 @@ def same_campaign(out: Path, meta: dict):
     return old
 
 
-def client_for(scheduler: str, workers: int | None):
+def client_for(scheduler: str, workers: int | None) -> tuple[Any, Any]:
     """A Dask client: a LocalCluster sized to the machine (one single-threaded worker per core), or
     the scheduler at tcp://HOST:PORT. Returns (client, cluster or None)."""
     from dask.distributed import Client, LocalCluster
@@ -156,15 +158,15 @@ def client_for(scheduler: str, workers: int | None):
     return Client(scheduler, timeout="20s"), None
 
 
-def campaign_meta(scenario, *, n: int, laws: list, vary: list, seed: int, base_overrides=()) -> dict:
+def campaign_meta(scenario: str, *, n: int, laws: list, vary: list, seed: int, base_overrides: Sequence[str] = ()) -> dict:
     """DIR/campaign.json of a campaign: what a rerun into DIR must match (n may grow)."""
     return {"scenario": str(scenario), "varied": [parse_vary(t).column for t in vary],
             "dists": {parse_vary(t).column: t.split("=", 1)[1].strip() for t in vary},
             "seed": int(seed), "laws": list(laws), "n": int(n), "base_overrides": list(base_overrides)}
 
 
-def run_campaign(scenario: str, *, n: int, laws: list, vary: list, seed: int, out, scheduler: str = "local",
-                 workers: int | None = None, base_overrides=(), progress: bool = True, print_fn=print,
+def run_campaign(scenario: str, *, n: int, laws: list, vary: list, seed: int, out: str | Path, scheduler: str = "local",
+                 workers: int | None = None, base_overrides: Sequence[str] = (), progress: bool = True, print_fn: Callable[..., None] = print,
                  force: bool = False) -> dict:
     """Fly the campaign into ``out``; returns {"flown": runs flown now, "skipped": runs already there,
     "runs": path of runs.parquet, "summary": paths written, "rows": rows of runs.parquet, "errors": rows
@@ -195,8 +197,9 @@ def run_campaign(scenario: str, *, n: int, laws: list, vary: list, seed: int, ou
         _fly_all(out, todo, scenario, list(base_overrides), vary_texts, seed, laws, scheduler, workers, progress)
     wall = time.perf_counter() - t0
     runs_path = gather(out, range(n), meta)
-    from .summary import write_summary
     import pyarrow.parquet as pq
+
+    from .summary import write_summary
 
     table = pq.read_table(runs_path)
     written = write_summary(out, table, meta)
@@ -279,7 +282,7 @@ def _fly_all(out, todo, scenario, base_overrides, vary_texts, seed, laws, schedu
             cluster.close()
 
 
-def gather(out: Path, runs, meta) -> Path:
+def gather(out: Path, runs: Iterable[int], meta: dict) -> Path:
     """Collect the parts of ``runs`` into DIR/runs.parquet (one row per run and law); returns its path."""
     import pyarrow as pa
     import pyarrow.parquet as pq

@@ -34,7 +34,9 @@ import itertools
 import json
 import math
 import re
+from collections.abc import Iterable, Sequence
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 from matplotlib.figure import Figure
@@ -68,7 +70,7 @@ OTHER_STYLE = {"color": "0.4", "linestyle": "-"}
 
 # ----------------------------------------------------------------------------- statistics
 
-def wilson_interval(k, n, z: float = Z95) -> tuple[float, float]:
+def wilson_interval(k: float, n: float, z: float = Z95) -> tuple[float, float]:
     """Wilson score interval of a proportion k/n (95 % for the default z); n = 0 -> (nan, nan).
 
     (p + z²/2n ± z √(p(1−p)/n + z²/4n²)) / (1 + z²/n), p = k/n, clipped to [0, 1].
@@ -85,14 +87,14 @@ def wilson_interval(k, n, z: float = Z95) -> tuple[float, float]:
     return (max(0.0, (centre - half) / denom), min(1.0, (centre + half) / denom))
 
 
-def percentiles(x) -> dict:
+def percentiles(x: Sequence[float] | np.ndarray) -> dict:
     """p5, p50, p95, max and the count of the non-NaN values of x (None when there are none)."""
-    x = np.asarray(x, dtype=float)
-    x = x[~np.isnan(x)]
-    out = {f"p{q}": None for q in PERCENTILES} | {"max": None, "n": int(x.size)}
-    if x.size:
-        out.update({f"p{q}": float(v) for q, v in zip(PERCENTILES, np.percentile(x, PERCENTILES))})
-        out["max"] = float(np.max(x))
+    a = np.asarray(x, dtype=float)
+    a = a[~np.isnan(a)]
+    out: dict[str, float | int | None] = {**{f"p{q}": None for q in PERCENTILES}, "max": None, "n": int(a.size)}
+    if a.size:
+        out.update({f"p{q}": float(v) for q, v in zip(PERCENTILES, np.percentile(a, PERCENTILES))})
+        out["max"] = float(np.max(a))
     return out
 
 
@@ -115,18 +117,18 @@ def _texts(runs: dict, name: str, n: int) -> np.ndarray:
     return np.array([None if _is_null(x) else str(x) for x in runs[name]], dtype=object)
 
 
-def table_columns(table) -> dict[str, np.ndarray]:
+def table_columns(table: Any) -> dict[str, np.ndarray]:
     """A pyarrow Table's columns as numpy arrays (nulls: NaN in floats, None otherwise)."""
     return {name: table.column(name).to_numpy(zero_copy_only=False) for name in table.column_names}
 
 
-def table_meta(table) -> dict:
+def table_meta(table: Any) -> dict:
     """The campaign's meta from a table's schema metadata (``{}`` when absent)."""
     raw = (table.schema.metadata or {}).get(META_KEY)
     return json.loads(raw) if raw else {}
 
 
-def read_runs(path) -> tuple[dict[str, np.ndarray], dict]:
+def read_runs(path: str | Path) -> tuple[dict[str, np.ndarray], dict]:
     """Read ``runs.parquet`` (or a directory holding it): (columns, meta)."""
     import pyarrow.parquet as pq
     path = Path(path)
@@ -134,7 +136,7 @@ def read_runs(path) -> tuple[dict[str, np.ndarray], dict]:
     return table_columns(table), table_meta(table)
 
 
-def normalize(runs) -> dict[str, np.ndarray]:
+def normalize(runs: Any) -> dict[str, np.ndarray]:
     """The runs (dict of arrays or a pyarrow Table) with typed key columns.
 
     ``run``, ``seed``: int64; ``law``, ``failure``, ``error``: object (None for null);
@@ -225,7 +227,7 @@ def paired(cols: dict, a: str, b: str) -> dict:
     }
 
 
-def summarize(runs, meta: dict | None = None) -> dict:
+def summarize(runs: Any, meta: dict | None = None) -> dict:
     """The campaign's summary (JSON-safe): per-law counts, rates, percentiles; paired comparisons.
 
     runs: dict of column arrays or a pyarrow Table (rows of runs.parquet).
@@ -329,7 +331,7 @@ def sanitize(key: str) -> str:
     return re.sub(r"[^0-9A-Za-z]", "_", key)
 
 
-def plot_names(keys) -> dict[str, str]:
+def plot_names(keys: Iterable[str]) -> dict[str, str]:
     """Varied key -> h_min plot file name; sanitized names that collide get a numeric suffix."""
     names, used = {}, set()
     for key in keys:
@@ -455,7 +457,7 @@ def _save(fig: Figure, path: Path) -> Path:
     return path
 
 
-def write_summary(out_dir, runs, meta: dict | None = None) -> list[Path]:
+def write_summary(out_dir: str | Path, runs: Any, meta: dict | None = None) -> list[Path]:
     """Write summary.json, summary.md and the plots into out_dir (created); return the paths."""
     if meta is None:
         meta = table_meta(runs) if hasattr(runs, "schema") else {}

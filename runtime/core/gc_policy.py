@@ -22,6 +22,7 @@ from __future__ import annotations
 import contextlib
 import gc
 import time
+from collections.abc import Callable, Iterator
 
 #: Collect the young generations at most this often (s) ...
 YOUNG_PERIOD_S = 0.5
@@ -51,7 +52,7 @@ class Collector:
 
 
 @contextlib.contextmanager
-def paused_collector(clock=time.monotonic):
+def paused_collector(clock: Callable[[], float] = time.monotonic) -> Iterator[Collector]:
     """Within: no automatic collection, setup's objects frozen; yields a Collector. After: the
     collector as it was, the frozen objects back in the old generation, one full collection."""
     was_enabled = gc.isenabled()

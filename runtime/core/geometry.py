@@ -8,6 +8,7 @@ groups; the scenario loader checks the frame it leaves, the simulator flies it.
 from __future__ import annotations
 
 import numpy as np
+from numpy.typing import ArrayLike
 
 __all__ = ["CORNERS", "SPIN_SIGNS", "rotor_positions", "point_mass_inertia", "frame_properties"]
 
@@ -26,7 +27,7 @@ def rotor_positions(Lx: float, Ly: float, Lz: float) -> np.ndarray:
     return CORNERS * np.array([Lx, Ly, Lz])
 
 
-def point_mass_inertia(d) -> np.ndarray:
+def point_mass_inertia(d: ArrayLike) -> np.ndarray:
     """Inertia (3, 3) of a unit point mass at offset d (3,) m: |d|^2 1 - d d^T."""
     d = np.asarray(d, dtype=float)
     return np.dot(d, d) * np.eye(3) - np.outer(d, d)

@@ -10,13 +10,14 @@ import json
 import math
 import os
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 
 __all__ = ["jsonable", "write_json", "fmt"]
 
 
-def jsonable(x):
+def jsonable(x: object) -> Any:
     """x as plain JSON values, recursively: dict keys as str, tuples and arrays as lists, NumPy
     scalars as Python ones, int and float subclasses as int and float, paths as str, and
     non-finite floats as None. Other values are returned as they are."""
@@ -39,11 +40,11 @@ def jsonable(x):
     return x
 
 
-def write_json(path, obj) -> None:
+def write_json(path: str | Path, obj: object) -> None:
     """Write ``jsonable(obj)`` to path as indented strict JSON with a final newline."""
     Path(path).write_text(json.dumps(jsonable(obj), indent=2, allow_nan=False) + "\n")
 
 
-def fmt(x, spec: str = ".4g") -> str:
+def fmt(x: float | None, spec: str = ".4g") -> str:
     """A number for a Markdown table: format(x, spec), or "—" for None (a metric with no value)."""
     return "—" if x is None else format(x, spec)

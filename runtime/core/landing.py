@@ -4,6 +4,9 @@ SITL vehicle judges its touchdowns (runtime/sitl/app.py) by the same numbers (do
 from __future__ import annotations
 
 import math
+from collections.abc import Sequence
+
+import numpy as np
 
 __all__ = ["LANDED_HEIGHT_M", "LANDED_TILT_RAD", "tilt_rad"]
 
@@ -15,7 +18,7 @@ LANDED_HEIGHT_M = 0.3
 LANDED_TILT_RAD = math.radians(30.0)
 
 
-def tilt_rad(euler) -> float:
+def tilt_rad(euler: Sequence[float] | np.ndarray) -> float:
     """The angle (rad, 0..pi) between the body z axis and the vertical for euler = [phi, theta, psi]
     (R = Rz Ry Rx: the body z axis has vertical component cos(phi) cos(theta)); any winding of the angles."""
     return math.acos(max(-1.0, min(1.0, math.cos(float(euler[0])) * math.cos(float(euler[1])))))

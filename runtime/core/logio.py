@@ -22,9 +22,10 @@ import json
 import os
 import shutil
 import tempfile
+from collections.abc import Iterator
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import NamedTuple
+from typing import Any, NamedTuple
 
 import numpy as np
 
@@ -153,7 +154,7 @@ class RunPaths(NamedTuple):
     metrics: Path
 
 
-def write_run(out_dir, log: FlightLog, scenario, metrics: dict) -> RunPaths:
+def write_run(out_dir: str | Path, log: FlightLog, scenario: Any, metrics: dict) -> RunPaths:
     """Write DIR/log.parquet, DIR/run.json and DIR/metrics.json; return their paths.
 
     out_dir: created if needed. log: the run. scenario: the Scenario flown (its
@@ -168,7 +169,7 @@ def write_run(out_dir, log: FlightLog, scenario, metrics: dict) -> RunPaths:
     return _write_dir(out_dir, log, _run_record(log, flown), metrics)
 
 
-def write_flight_run(out_dir, log: FlightLog, *, metrics: dict, record: dict | None = None) -> RunPaths:
+def write_flight_run(out_dir: str | Path, log: FlightLog, *, metrics: dict, record: dict | None = None) -> RunPaths:
     """Write a run directory without a Scenario (a real flight): the same three files.
 
     metrics: the metrics.json dict (runtime/core/metrics.py ``metrics`` of log, with the
@@ -194,7 +195,7 @@ def _write_dir(out_dir, log, record, metrics):
     return paths
 
 
-def read_run(run_dir):
+def read_run(run_dir: str | Path) -> tuple[FlightLog, dict]:
     """Read a run directory written by ``write_run`` or ``write_flight_run``: (FlightLog, metrics dict).
 
     Columns of log.parquet beyond COLUMNS come back in ``FlightLog.extra``, in
@@ -298,7 +299,7 @@ def _first_line(err):
 
 # ------------------------------------------------------------------ output directories
 
-def check_out_dir(out, *, force: bool = False, what: str = "--out") -> Path:
+def check_out_dir(out: str | Path, *, force: bool = False, what: str = "--out") -> Path:
     """The output directory ``out`` as a Path if a command may write it; else RunDirError.
 
     Refused: the empty path (it would mean the current directory), a path that is
@@ -316,13 +317,13 @@ def check_out_dir(out, *, force: bool = False, what: str = "--out") -> Path:
             raise RunDirError(None, source=f"{what} {path}", reason="exists and is not a directory")
         if not force and any(path.iterdir()):
             raise RunDirError(None, source=f"{what} {path}",
-                              reason=f"exists and is not empty; choose a new directory or pass --force "
+                              reason="exists and is not empty; choose a new directory or pass --force "
                               "to replace it")
     return path
 
 
 @contextlib.contextmanager
-def staged_dir(out, *, force: bool = False, what: str = "--out"):
+def staged_dir(out: str | Path, *, force: bool = False, what: str = "--out") -> Iterator[Path]:
     """Yield a new temporary sibling directory of ``out``; when the block ends normally it becomes ``out``.
 
     ``out`` is checked first (check_out_dir) and again before the swap. An existing
@@ -346,7 +347,7 @@ def staged_dir(out, *, force: bool = False, what: str = "--out"):
         raise
 
 
-def claim_out_dir(out, *, force: bool = False, what: str = "--out") -> Path:
+def claim_out_dir(out: str | Path, *, force: bool = False, what: str = "--out") -> Path:
     """Create ``out`` for a command that writes into it as it goes (a real flight's log).
 
     Checked as by check_out_dir; with ``force`` an existing ``out`` is deleted first.

@@ -11,6 +11,7 @@ of a signal with a non-finite sample, or of no samples, is None (null in JSON).
 from __future__ import annotations
 
 import math
+from typing import Any
 
 import numpy as np
 
@@ -22,21 +23,21 @@ KEYS = ("pos_err_L2", "pos_err_Linf", "pitch_L2_deg", "pitch_Linf_deg", "e_L2", 
         "h_min", "h_first_violation_s", "t_taut_s", "completed", "wall_s")
 
 
-def l2_norm(t, magnitude):
+def l2_norm(t: np.ndarray, magnitude: np.ndarray) -> float | None:
     """(trapz of magnitude^2 over t)^(1/2): t (N,) s, magnitude (N,) >= 0. None if not finite or N = 0."""
     if magnitude.size == 0 or not np.all(np.isfinite(magnitude)) or not np.all(np.isfinite(t)):
         return None
     return math.sqrt(float(np.trapezoid(magnitude ** 2, t)))
 
 
-def linf_norm(magnitude):
+def linf_norm(magnitude: np.ndarray) -> float | None:
     """max of magnitude (N,); None if not finite or N = 0."""
     if magnitude.size == 0 or not np.all(np.isfinite(magnitude)):
         return None
     return float(np.max(magnitude))
 
 
-def metrics(log, T_max: float, rows=None) -> dict:
+def metrics(log: Any, T_max: float, rows: np.ndarray | None = None) -> dict:
     """The metrics.json dict of a run: KEYS in order, plain floats, bools and None.
 
     log: the run (a core/logio.py FlightLog: its columns, completed and wall_s). T_max: N, per-propeller thrust limit (the motors'), so that

@@ -6,6 +6,7 @@ the functions fall back quietly and say what they got, so a flight logs how it w
 from __future__ import annotations
 
 import os
+from typing import Any
 
 __all__ = ["RT_PRIORITY", "NICE", "scheduling", "restore_scheduling", "raise_priority"]
 
@@ -24,7 +25,7 @@ def scheduling() -> tuple | None:
         return None
 
 
-def restore_scheduling(saved) -> None:
+def restore_scheduling(saved: Any) -> None:
     """Put the calling thread back to ``saved`` (from ``scheduling``); never raises."""
     if saved is None:
         return

@@ -25,6 +25,8 @@ import re
 import tomllib
 from collections.abc import Callable, Iterable, Mapping
 from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
 
 import numpy as np
 
@@ -91,7 +93,7 @@ def nonnegative(unit: str = "") -> Rule:
     return Rule("float", lo=0.0, lo_incl=True, unit=unit)
 
 
-def read_value(key: str, value, rule: Rule, src, error: type[InputError]):
+def read_value(key: str, value: object, rule: Rule, src: object, error: type[InputError]) -> Any:
     """One value read by its rule: float, int, bool, str, list as given, (n,) float64 for "vec".
 
     Numbers must be finite and in the rule's bounds; a str in its choices when it has some.
@@ -102,7 +104,8 @@ def read_value(key: str, value, rule: Rule, src, error: type[InputError]):
     if rule.kind == "int":
         if not isinstance(value, numbers.Integral) or isinstance(value, bool):
             raise error(key, f"must be an integer, got {value!r:.60}", src)
-        if rule.lo_incl and rule.hi_incl and None not in (rule.lo, rule.hi) and not rule.lo <= value <= rule.hi:
+        if rule.lo_incl and rule.hi_incl and rule.lo is not None and rule.hi is not None \
+                and not rule.lo <= int(value) <= rule.hi:
             raise error(key, f"must be in {rule.lo:g}..{rule.hi:g}, got {value}", src)     # a range of ids
         return int(bounded(key, int(value), rule, src, error))
     if rule.kind == "bool":
@@ -129,7 +132,7 @@ def read_value(key: str, value, rule: Rule, src, error: type[InputError]):
     raise ValueError(f"read_value: kind {rule.kind!r} of {key!r} is its validator's to read")
 
 
-def read_number(key: str, value, src, error: type[InputError]) -> float:
+def read_number(key: str, value: object, src: object, error: type[InputError]) -> float:
     """A finite float from a TOML number (an integer too; a boolean is not a number)."""
     if isinstance(value, bool) or not isinstance(value, numbers.Real):
         raise error(key, f"must be a number, got {value!r:.60}", src)
@@ -139,7 +142,7 @@ def read_number(key: str, value, src, error: type[InputError]) -> float:
     return v
 
 
-def bounded(key: str, v, rule: Rule, src, error: type[InputError]):
+def bounded(key: str, v: Any, rule: Rule, src: object, error: type[InputError]) -> Any:
     """v if it lies in the rule's bounds, else error naming the bound."""
     if rule.lo is not None and not (v >= rule.lo if rule.lo_incl else v > rule.lo):
         raise error(key, f"must be {'>=' if rule.lo_incl else '>'} {rule.lo:g}, got {v!r}", src)
@@ -148,7 +151,7 @@ def bounded(key: str, v, rule: Rule, src, error: type[InputError]):
     return v
 
 
-def numeric_array(key: str, value, src, error: type[InputError]) -> np.ndarray:
+def numeric_array(key: str, value: object, src: object, error: type[InputError]) -> np.ndarray:
     """A finite float64 array from nested lists of numbers (no booleans, strings or ragged rows)."""
     def bad(x):
         if isinstance(x, list):
@@ -167,7 +170,7 @@ def numeric_array(key: str, value, src, error: type[InputError]) -> np.ndarray:
 
 # ------------------------------------------------------------------ files
 
-def read_toml(source, error: type[InputError]) -> dict:
+def read_toml(source: str | Path, error: type[InputError]) -> dict:
     """The TOML table of the file at source; error(None, reason, source) for text that is not TOML.
 
     Binary garbage, text that is not UTF-8 and TOML syntax errors are all answered with one
@@ -197,7 +200,7 @@ def dotted(section: str, key: str) -> str:
 
 
 def parse_set(text: str, known: Callable[[str], tuple], sections: tuple, error: type[InputError], *,
-              loose: bool = False):
+              loose: bool = False) -> tuple[str, str, Any]:
     """Split a --set "section.key=value" (or "key=value" for a top-level key) into (section, key, value).
 
     known(section) -> the keys a section ("" the top level) may hold; sections: the schema's
@@ -230,7 +233,7 @@ def parse_set(text: str, known: Callable[[str], tuple], sections: tuple, error: 
     return section, key, toml_value(value_text, name, source, error, loose=loose)
 
 
-def toml_value(text: str, name: str, source, error: type[InputError], *, loose: bool = False):
+def toml_value(text: str, name: str, source: object, error: type[InputError], *, loose: bool = False) -> Any:
     """The TOML value of text (a --set's right side), or text itself when it is a bare word (any
     text with ``loose``)."""
     try:
@@ -241,7 +244,7 @@ def toml_value(text: str, name: str, source, error: type[InputError], *, loose: 
         raise error(name, f"the value {text!r} is not a TOML value ({err})", source) from None
 
 
-def apply_set(raw: dict, section: str, key: str, value, source, error: type[InputError]) -> None:
+def apply_set(raw: dict, section: str, key: str, value: object, source: object, error: type[InputError]) -> None:
     """raw[section][key] = value (raw[key] for a top-level key), making the section if it is absent."""
     table = raw if not section else raw.setdefault(section, {})
     if not isinstance(table, dict):
@@ -251,14 +254,14 @@ def apply_set(raw: dict, section: str, key: str, value, source, error: type[Inpu
 
 # ------------------------------------------------------------------ did you mean
 
-def did_you_mean(word, known: Iterable[str], cutoff: float = 0.6) -> str | None:
+def did_you_mean(word: str, known: Iterable[str], cutoff: float = 0.6) -> str | None:
     """The known name closest to word (case-insensitive, difflib's ratio >= cutoff), or None."""
     lower = {k.lower(): k for k in known}
     hit = difflib.get_close_matches(str(word).lower(), list(lower), n=1, cutoff=cutoff)
     return lower[hit[0]] if hit else None
 
 
-def unknown(word, known: tuple, what: str, sections: Iterable[str] = (), head: str = "unknown key") -> str:
+def unknown(word: str, known: tuple, what: str, sections: Iterable[str] = (), head: str = "unknown key") -> str:
     """The reason for an unknown name: "HEAD; did you mean 'x'? known WHAT: a, b, [s], ..." (the
     sections, when given, listed as tables after the known keys)."""
     hit = did_you_mean(word, known)
@@ -271,7 +274,7 @@ def _where(section: str) -> str:
     return f"[{section}]" if section else "the top level"
 
 
-def check_keys(raw: Mapping, sections: tuple, known: Callable[[str], tuple], src, error: type[InputError],
+def check_keys(raw: Mapping, sections: tuple, known: Callable[[str], tuple], src: object, error: type[InputError],
                optional: Callable[[str], tuple] = lambda section: ()) -> None:
     """Every key of raw known and every required one there: unknown keys first (a typo explains a
     missing key), then missing sections and keys. Sections ("" the top level) are tables of raw."""

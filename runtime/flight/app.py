@@ -20,6 +20,9 @@ from __future__ import annotations
 import math
 import time
 import warnings
+from collections.abc import Callable, Sequence
+from pathlib import Path
+from typing import Any
 
 from .. import params as _params
 from ..core.exit_codes import ExitCode
@@ -34,14 +37,14 @@ from .runner import FAILSAFE, Runner
 STARTUP_S = 10.0
 
 
-def open_links(cfg, on_reject, on_servo_fault=None):
+def open_links(cfg: dict, on_reject: Callable[..., None], on_servo_fault: Callable[[int, str, str], None] | None = None) -> tuple[Any, Any, Any]:
     """(autopilot, mocap, servos) of a validated fly configuration; servos opened (raises naming the id).
 
     on_reject(link, reason, msg_type, src): each rejected packet ("autopilot" or "mocap");
     on_servo_fault(servo_id, what, text): each failed servo read or write.
     """
-    from .autopilot import MavlinkAutopilot
     from ..link.mavlink_link import load_signing_key, open_link
+    from .autopilot import MavlinkAutopilot
     from .mocap import MocapReceiver
     from .servos import ServoBus
     from .thrust_map import ThrustMap
@@ -80,7 +83,7 @@ def _open_servos(make, deadline_s=STARTUP_S):
         time.sleep(0.1)
 
 
-def fly(config_path, overrides=(), *, out=None, force=False, print_fn=print) -> dict:
+def fly(config_path: str | Path, overrides: Sequence[str] = (), *, out: str | Path | None = None, force: bool = False, print_fn: Callable[..., None] = print) -> dict:
     """Fly the configuration; returns run.json's summary (loop statistics, counts, ``outcome``: an ExitCode
     name). out overrides the config's. Prints the loop statistics, then the outcome as the final line.
 
@@ -96,7 +99,7 @@ def fly(config_path, overrides=(), *, out=None, force=False, print_fn=print) -> 
     out_dir = check_out_dir(cfg[""]["out"] if out is None else out, force=force,
                             what="--out" if out is not None else f"{config_path}: 'out'")
     recorder, before = None, []                   # (tally, key, n, sample) of the link start-up, for the log
-    tallies = {}
+    tallies: dict = {}
 
     def note(kind, key, n=1, **sample):
         if recorder is None:
@@ -122,7 +125,8 @@ def fly(config_path, overrides=(), *, out=None, force=False, print_fn=print) -> 
             tallies[kind].note(key, n, **sample)
         with warnings.catch_warnings():
             warnings.simplefilter("ignore", _params.ParameterWarning)
-            runner = Runner(cfg, scenario, *links, recorder, log_event=recorder.event)
+            autopilot, mocap, servos = links
+            runner = Runner(cfg, scenario, autopilot, mocap, servos, recorder, log_event=recorder.event)
         budget = STARTUP_S + cfg[""]["duration_s"] + 60.0
         out_stats = runner.run(budget, startup_s=STARTUP_S)
         code, text = outcome(runner)
@@ -144,7 +148,7 @@ def fly(config_path, overrides=(), *, out=None, force=False, print_fn=print) -> 
             _close_links(*links)
 
 
-def outcome(runner) -> tuple[ExitCode, str]:
+def outcome(runner: Runner) -> tuple[ExitCode, str]:
     """The ExitCode of a flight whose loop ended, and a sentence saying why (module docstring)."""
     if runner.mode == "idle":
         return ExitCode.LINK_FAILED, f"the links never came up ({_link_ages(runner)}); nothing flew"
@@ -162,7 +166,7 @@ def outcome(runner) -> tuple[ExitCode, str]:
     return ExitCode.CRASHED, f"control lost ({why}); landing not confirmed: {where}"
 
 
-def landing_confirmed(runner, now) -> tuple[bool, str]:
+def landing_confirmed(runner: Runner, now: float) -> tuple[bool, str]:
     """(True, what was measured) when fresh measurements at monotonic time now (s) show the vehicle on
     the ground (within LANDED_HEIGHT_M of failsafe.ground_z_m, tilted LANDED_TILT_RAD at most); else (False, why)."""
     cfg, mc, att = runner.cfg, runner.mocap.latest, runner.autopilot.attitude
@@ -189,7 +193,7 @@ def _link_ages(runner):
 
 def _by_first_key(totals):
     """EventTally totals keyed ((k1, a), (k2, b)) -> {a: {b: count}} (JSON-safe keys)."""
-    out = {}
+    out: dict = {}
     for ((_, a), (_, b)), n in totals.items():
         out.setdefault(str(a), {})[str(b)] = n
     return out

@@ -27,6 +27,8 @@ from __future__ import annotations
 import copy
 import ipaddress
 import os
+from collections.abc import Sequence
+from pathlib import Path
 
 from ..core.laws import LAWS
 from ..core.schema import InputError, Rule, apply_set, check_keys, dotted, parse_set, positive, read_toml, read_value
@@ -78,7 +80,7 @@ def _known(section):
     return tuple(RULES[section])
 
 
-def load_fly_config(path, overrides=()) -> dict:
+def load_fly_config(path: str | Path, overrides: Sequence[str] = ()) -> dict:
     """Read, override and validate a fly configuration; returns {section: {key: value}} ('' = top level)."""
     src = os.fspath(path)
     raw = copy.deepcopy(read_toml(src, FlyConfigError))

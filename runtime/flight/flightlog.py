@@ -47,6 +47,7 @@ import time
 from pathlib import Path
 
 import numpy as np
+from numpy.typing import ArrayLike
 
 from ..core import logio
 from ..core.jsonio import jsonable
@@ -288,7 +289,7 @@ class FlightRecorder:
         return _finish(self.dir, completed, failure, summary, time.monotonic() - self._t0)
 
 
-def recover(out_dir, *, force: bool = False) -> dict:
+def recover(out_dir: str | Path, *, force: bool = False) -> dict:
     """Turn DIR/flight.arrows, however cut, into log.parquet, run.json, metrics.json; return the summary.
 
     Every complete batch is kept; the run is completed = false, failure =
@@ -306,7 +307,7 @@ def recover(out_dir, *, force: bool = False) -> dict:
 
 # ---------------------------------------------------------------------- reading back
 
-def read_stream(path):
+def read_stream(path: str | Path) -> tuple[dict, dict[str, np.ndarray], str]:
     """Read a flight stream, keeping every complete batch: (header dict, columns dict, ended).
 
     columns: name -> array in schema order (the standard then the extra ones).
@@ -332,7 +333,8 @@ def _complete_batches(reader, source):
     """(every batch that reads and validates whole, byte offset where the last one ends)."""
     import pyarrow as pa
 
-    batches, end = [], source.tell()
+    batches: list = []
+    end = source.tell()
     while True:
         try:
             batch = reader.read_next_batch()
@@ -350,7 +352,7 @@ def _eos_at(path, offset):
         return f.read() == _EOS
 
 
-def read_events(path):
+def read_events(path: str | Path) -> list[dict]:
     """The events of DIR/events.jsonl as dicts, in order; a cut last line is dropped."""
     path = Path(path)
     if not path.is_file():
@@ -372,7 +374,7 @@ def _finish(d, completed, failure, summary, wall_s):
     extra = {n: v for n, v in columns.items() if n not in logio.COLUMNS}
     nan = np.full(std["t"].size, np.nan)
     loop = loop_stats(extra.get("loop_period_s", nan), extra.get("compute_s", nan), header["nominal_period_s"])
-    counts = {}
+    counts: dict = {}
     for e in read_events(d / EVENTS):
         counts[str(e.get("kind"))] = counts.get(str(e.get("kind")), 0) + 1
     rows, row_counts = metric_rows(std, extra)
@@ -391,7 +393,7 @@ def _finish(d, completed, failure, summary, wall_s):
 _Q_COLUMNS = tuple(f"q_{a}" for a in ("x", "y", "z", "phi", "theta", "psi"))
 
 
-def metric_rows(columns, extra):
+def metric_rows(columns: dict[str, np.ndarray], extra: dict[str, np.ndarray]) -> tuple[np.ndarray, dict]:
     """The rows a flight's metrics count (docs/flying.md, "Metrics of a flight"): (mask, counts).
 
     columns: the standard columns (name -> (N,)); extra: the flight's, with ``mode``.
@@ -419,7 +421,7 @@ def _check_summary(summary):
 
 # ---------------------------------------------------------------------- loop statistics
 
-def loop_stats(periods_s, compute_s, nominal_s: float = 1.0 / 150.0) -> dict:
+def loop_stats(periods_s: ArrayLike, compute_s: ArrayLike, nominal_s: float = 1.0 / 150.0) -> dict:
     """Loop timing: rate, period and jitter percentiles, compute time percentiles.
 
     periods_s: s between consecutive cycle starts; compute_s: s each cycle took;
@@ -466,7 +468,7 @@ def _standard_spec():
 
 
 def _extra_spec(extra_columns):
-    spec = []
+    spec: list = []
     for c in extra_columns:
         name, dtype = (c, "float64") if isinstance(c, str) else tuple(c)
         if dtype not in ("float64", "int32"):

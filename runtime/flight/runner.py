@@ -47,7 +47,7 @@ passed at most half a period ago, else at the first deadline on the grid not mor
 a period ago; the deadlines between are skipped, not run back to back (a burst of cycles on
 stale inputs helps no one), so cycles start at least half a period apart. The
 controller is given the measured time of each cycle; ``timing`` counts overruns, skipped
-periods and the worst period. 
+periods and the worst period.
 Synchronized to the autopilot: when the autopilot's ATTITUDE stream comes at the loop's rate
 (its period on the autopilot's own clock within SYNC_RATE_TOLERANCE of the loop's; configure
 the stream so, e.g. ``mavlink stream -d /dev/ttyS2 -s ATTITUDE -r 150`` on PX4), a cycle starts
@@ -79,8 +79,8 @@ import numpy as np
 import tiltmrac
 from tiltmrac import kernels
 
-from ..core.geometry import SPIN_SIGNS
 from ..core.gc_policy import paused_collector
+from ..core.geometry import SPIN_SIGNS
 from ..core.realtime import raise_priority, restore_scheduling, scheduling
 from .config import ERROR_BITS
 from .flightlog import MODES
@@ -164,7 +164,7 @@ class Runner:
         self.timing = {"overruns": 0, "skipped_periods": 0, "worst_period_s": 0.0, "synced_cycles": 0}
         self.t0 = None                      # monotonic time the mission started
         self.ended_at = None                # monotonic time the loop ended (outcome judges the samples then)
-        self.landing_from = None            # (t, position (3,)) where a landing began
+        self.landing_from: tuple[float, np.ndarray] | None = None   # (t, position (3,)) where a landing began
         self.held_position = None           # position held by the blind landing
         self.T_cmd = np.full(4, params["m"] * params["g"] / 4.0)
         self.T_est = self.T_cmd.copy()       # the motors' thrust as the first-order model has it (N)
@@ -382,6 +382,7 @@ class Runner:
             self.landed_confirmed = True
             self._finish(now, "landed")
             return
+        assert self.landing_from is not None    # a landing has begun (mode landing or failsafe)
         t_land, p0 = self.landing_from
         t_ground = t_land + max(p0[2] - f["ground_z_m"], 0.0) / f["land_rate_m_s"]
         if now - t_ground >= LAND_TIMEOUT_S:
@@ -441,6 +442,7 @@ class Runner:
     def _landing_ref(self, now):
         """Position (3,) m and velocity (3,) m/s of a landing: p0 held until t_land, then a
         descent at land_rate to the ground."""
+        assert self.landing_from is not None    # a landing has begun (mode landing or failsafe)
         t_land, p0 = self.landing_from
         f = self.cfg["failsafe"]
         z = max(p0[2] - f["land_rate_m_s"] * max(now - t_land, 0.0), f["ground_z_m"])
@@ -535,7 +537,7 @@ class Runner:
         for i in range(4):
             row[f"T_cmd_{i + 1}"], row[f"alpha_cmd_{i + 1}"] = self.T_cmd[i], self.alpha_cmd[i]
             row[f"T_{i + 1}"], row[f"alpha_{i + 1}"] = T_real[i], alpha[i]
-        for prefix, T, a in (("F_cmd", self.T_cmd, self.alpha_cmd), ("F", T_real, alpha)):
-            F = R @ np.array([np.sum(T * np.sin(a)), 0.0, np.sum(T * np.cos(a))])
+        for prefix, T, tilt in (("F_cmd", self.T_cmd, self.alpha_cmd), ("F", T_real, alpha)):
+            F = R @ np.array([np.sum(T * np.sin(tilt)), 0.0, np.sum(T * np.cos(tilt))])
             for j, ax in enumerate("xyz"):
                 row[f"{prefix}_{ax}"] = F[j]

@@ -15,30 +15,32 @@ separate names so that a reader sees the direction.
 from __future__ import annotations
 
 import math
+from typing import Any
 
 import numpy as np
+from numpy.typing import ArrayLike
 
 C = np.diag([1.0, -1.0, -1.0])       # NED <-> ours and FRD <-> ours; C @ C = 1
 _FLIP = np.array([1.0, -1.0, -1.0])
 
 
-def wrap_angle(a):
+def wrap_angle(a: ArrayLike) -> Any:
     """Angle(s) a (rad) wrapped to (-pi, pi]; vectorized."""
     a = np.asarray(a, float)
     return a - 2.0 * np.pi * np.ceil((a - np.pi) / (2.0 * np.pi))
 
 
-def ned_to_ours(v) -> np.ndarray:
+def ned_to_ours(v: ArrayLike) -> np.ndarray:
     """A NED (or FRD) vector, or an (..., 3) stack of them, in tiltmrac's frame: (x, -y, -z)."""
     return np.asarray(v, float) * _FLIP
 
 
-def ours_to_ned(v) -> np.ndarray:
+def ours_to_ned(v: ArrayLike) -> np.ndarray:
     """A vector in tiltmrac's inertial (or body) frame in NED (or FRD): (x, -y, -z)."""
     return np.asarray(v, float) * _FLIP
 
 
-def attitude_from_mavlink(roll, pitch, yaw, p, q, r) -> tuple[np.ndarray, np.ndarray]:
+def attitude_from_mavlink(roll: float, pitch: float, yaw: float, p: float, q: float, r: float) -> tuple[np.ndarray, np.ndarray]:
     """MAVLink ATTITUDE (NED/FRD, rad, rad/s) -> (euler (3,) [phi, theta, psi] rad, omega (3,) rad/s) in ours.
 
     Angles are wrapped to (-pi, pi]; omega is the body angular velocity in J (x forward, z up).
@@ -48,7 +50,7 @@ def attitude_from_mavlink(roll, pitch, yaw, p, q, r) -> tuple[np.ndarray, np.nda
     return euler, omega
 
 
-def attitude_to_mavlink(euler, omega) -> tuple[float, float, float, float, float, float]:
+def attitude_to_mavlink(euler: ArrayLike, omega: ArrayLike) -> tuple[float, float, float, float, float, float]:
     """tiltmrac's (euler (3,) rad, omega (3,) rad/s) -> MAVLink (roll, pitch, yaw, p, q, r), angles in (-pi, pi]."""
     phi, theta, psi = np.asarray(euler, float)
     wx, wy, wz = np.asarray(omega, float)
@@ -77,7 +79,7 @@ def quaternion_from_euler(roll: float, pitch: float, yaw: float) -> np.ndarray:
                      cr * sp * cy + sr * cp * sy, cr * cp * sy - sr * sp * cy])
 
 
-def rotation_from_quaternion(qwxyz) -> np.ndarray:
+def rotation_from_quaternion(qwxyz: ArrayLike) -> np.ndarray:
     """3x3 rotation of a quaternion [w, x, y, z] (normalized here); body components to inertial ones."""
     w, x, y, z = np.asarray(qwxyz, float) / np.linalg.norm(qwxyz)
     return np.array([

@@ -63,12 +63,13 @@ def _resolve(lines):
             at[line] = pc
         else:
             pc += 1
-    out = []
+    out: list[tuple] = []
     for line in lines:
         if isinstance(line, str):
             continue
         code, jt, jf, k = line
-        rel = (lambda target, pc=len(out): at[target] - pc - 1 if isinstance(target, str) else target)
+        pc = len(out)                                       # this instruction's index: jumps are relative to it
+        rel = (lambda target, pc=pc: at[target] - pc - 1 if isinstance(target, str) else target)
         out.append((code, 0, 0, rel(k)) if code == _JA else (code, rel(jt), rel(jf), k))
     return out
 

@@ -19,6 +19,7 @@ reference point A in m, velocities m/s, accelerations m/s^2, angles rad.
 from __future__ import annotations
 
 import numpy as np
+from numpy.typing import ArrayLike
 
 #: Start position of A (m, inertial): hover at 1 m above the origin.
 PAPER_X0 = (0.0, 0.0, 1.0)
@@ -40,7 +41,7 @@ PAPER_DURATION = 30.0
 PAPER_HOVERS = ((0.0, 7.0), (15.0, 22.0), (26.0, 30.0))
 
 
-def minimum_jerk(tau):
+def minimum_jerk(tau: ArrayLike) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """Quintic minimum-jerk blend and its first two derivatives with respect to tau.
 
     tau: array-like, clipped to [0, 1]. Returns (s, ds/dtau, d2s/dtau2), each of
@@ -53,7 +54,7 @@ def minimum_jerk(tau):
     return s, ds, dds
 
 
-def waypoint_trajectory(t, times, points):
+def waypoint_trajectory(t: ArrayLike, times: ArrayLike, points: ArrayLike) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """Position, velocity, acceleration through waypoints joined by minimum-jerk segments.
 
     t: scalar or array (N,) of times (s). times: (K,) strictly increasing (s).
@@ -81,7 +82,7 @@ def waypoint_trajectory(t, times, points):
     return r, r_dot, r_ddot
 
 
-def paper_mission(t, x0=PAPER_X0, psi=0.0):
+def paper_mission(t: ArrayLike, x0: ArrayLike = PAPER_X0, psi: float = 0.0) -> dict:
     """The reference of the paper's flight tests (Section VI-A) at time t.
 
     t: scalar time (s), or an array (N,) of times. x0: start position of A (3,), m,
@@ -107,7 +108,7 @@ def paper_mission(t, x0=PAPER_X0, psi=0.0):
                 psi=const(psi), psi_dot=const(0.0), psi_ddot=const(0.0))
 
 
-def waypoint_profile(t, times, values):
+def waypoint_profile(t: ArrayLike, times: ArrayLike, values: ArrayLike) -> tuple:
     """A scalar (an angle, say) through waypoints joined by minimum-jerk segments.
 
     t: scalar or array (N,) of times (s). times: (K,) strictly increasing (s).

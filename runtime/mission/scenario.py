@@ -26,15 +26,17 @@ import dataclasses
 import math
 import os
 import warnings
+from collections.abc import Sequence
 from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
 
 import numpy as np
 
 from .. import params as _params
 from ..core.geometry import frame_properties
 from ..core.laws import LAWS
-from ..core.schema import (InputError, Rule, apply_set, check_keys, numeric_array, parse_set, read_number, read_toml,
-                           read_value)
+from ..core.schema import InputError, Rule, apply_set, check_keys, numeric_array, parse_set, read_number, read_toml, read_value
 from ..core.schema import nonnegative as _nonneg
 from ..core.schema import positive as _pos
 from .reference import waypoint_profile, waypoint_trajectory
@@ -196,7 +198,7 @@ class Scenario:
         return out
 
 
-def load(path, overrides=()) -> Scenario:
+def load(path: str | Path, overrides: Sequence[str] = ()) -> Scenario:
     """Read a scenario file, apply ``overrides`` and validate it.
 
     path: str or os.PathLike. overrides: iterable of "section.key=value" or
@@ -216,10 +218,10 @@ def load(path, overrides=()) -> Scenario:
         return from_dict(raw, path=source, overrides=overrides)
     except ScenarioError as err:
         base = ".".join((err.key or "").split("[")[0].split(".")[:2])   # reference.waypoints[1].t
-        text = dotted.get(base)
-        if text is None:
+        given = dotted.get(base)
+        if given is None:
             raise
-        raise ScenarioError(err.key, err.reason, f"{source} (--set {text})") from None
+        raise ScenarioError(err.key, err.reason, f"{source} (--set {given})") from None
 
 
 #: The top-level key naming the scenario a file starts from (``load``).
@@ -251,7 +253,7 @@ def _extended(raw, source):
     return base
 
 
-def parse_override(text: str):
+def parse_override(text: str) -> tuple[str, str, Any]:
     """Split "section.key=value" (or "key=value") into (section, key, value).
 
     section is "" for a top-level key; value is parsed as a TOML value, or taken
@@ -262,7 +264,7 @@ def parse_override(text: str):
     return parse_set(text, _known_keys, _SECTIONS, ScenarioError)
 
 
-def from_dict(raw: dict, *, path=None, overrides=()) -> Scenario:
+def from_dict(raw: dict, *, path: str | Path | None = None, overrides: Sequence[str] = ()) -> Scenario:
     """Validate a scenario dict (the TOML file's contents) and build the Scenario.
 
     raw: mapping as tomllib reads a scenario file (not modified). path: the file,
@@ -325,7 +327,7 @@ def _waypoints(key, value, src):
     """Waypoint tables -> dict of arrays t (K,), r (K, 3), theta (K,), psi (K,)."""
     if not isinstance(value, list) or len(value) < 2:
         raise ScenarioError(key, "must be an array of at least 2 tables { t, r, theta, psi }", src)
-    rows = {k: [] for k in _WAYPOINT_KEYS}
+    rows: dict[str, list] = {k: [] for k in _WAYPOINT_KEYS}
     for i, w in enumerate(value):
         here = f"{key}[{i}]"
         if not isinstance(w, dict):
@@ -510,7 +512,7 @@ def simulator_limits() -> dict:
     length are int32). max_delay_periods: the mocap delay, in mocap periods, that
     its ring buffer holds. log_bytes_per_step: bytes of one log row (float64 columns).
     """
-    from tiltmrac import kernels                     # compiled module: imported only when a scenario loads
+    from tiltmrac import kernels  # compiled module: imported only when a scenario loads
 
     flight = kernels.Flight
     return {"max_steps": int(flight.MAX_STEPS), "max_delay_periods": float(flight.MAX_DELAY_PERIODS),

@@ -7,7 +7,7 @@
 
 Nothing in here imports sympy or casadi (tests/test_wall.py).
 """
-from .plant import SPIN_SIGNS, Plant, tilt_matrix
 from ..mission.reference import minimum_jerk, paper_mission, waypoint_trajectory
+from .plant import SPIN_SIGNS, Plant, tilt_matrix
 
 __all__ = ["Plant", "SPIN_SIGNS", "tilt_matrix", "minimum_jerk", "paper_mission", "waypoint_trajectory"]

@@ -15,7 +15,7 @@ from __future__ import annotations
 
 import time
 import warnings
-from typing import Callable
+from typing import Any, Callable
 
 import numpy as np
 
@@ -32,7 +32,7 @@ def servo_offsets(servos: dict, seed: int) -> np.ndarray:
     return np.radians(rng.uniform(-1.0, 1.0, 4) * servos["accuracy_deg"])
 
 
-def sim_config(scenario, g: float) -> dict:
+def sim_config(scenario: Any, g: float) -> dict:
     """The tr_sim_config dict (cpp/sim/tr_sim.h) of a scenario; g (m/s^2) from the controller."""
     v, mo, sv, ro, ca, se = (scenario.vehicle, scenario.motors, scenario.servos, scenario.rope,
                              scenario.cart, scenario.sensors)
@@ -55,7 +55,7 @@ def sim_config(scenario, g: float) -> dict:
     )
 
 
-def reference_rows(scenario, n_steps: int, dt: float) -> np.ndarray:
+def reference_rows(scenario: Any, n_steps: int, dt: float) -> np.ndarray:
     """(n_steps, 15) reference of each control step t_k = k dt: r, r_dot, r_ddot, theta x3, psi x3."""
     t = dt * np.arange(n_steps)
     ref = scenario.reference(t)
@@ -71,7 +71,7 @@ def columns_of(rows: np.ndarray) -> dict:
     return out
 
 
-def fly(scenario, law: str | None = None, progress: Callable[[float, float], None] | None = None) -> FlightLog:
+def fly(scenario: Any, law: str | None = None, progress: Callable[[float, float], None] | None = None) -> FlightLog:
     """Fly ``scenario`` with ``law`` (crmrac | emod | pd | locked; default controller.law).
 
     progress(t_done, t_total) is called after every simulated second (s). Returns

@@ -50,6 +50,7 @@ Nothing here imports sympy or casadi.
 from __future__ import annotations
 
 import numpy as np
+from numpy.typing import ArrayLike
 
 from tiltmrac import kernels
 
@@ -62,7 +63,7 @@ _ROWS = 2 * np.arange(4)
 _COLS = np.arange(4)
 
 
-def tilt_matrix(alpha):
+def tilt_matrix(alpha: ArrayLike) -> np.ndarray:
     """A(alpha) (8, 4) of (29): A[2i, i] = cos alpha_i, A[2i + 1, i] = sin alpha_i (0-based).
 
     alpha: (4,) tilt angles (rad). (Q A(alpha) T) is then u = [u5, u1, u2, u3, u4], the

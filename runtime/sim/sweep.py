@@ -8,6 +8,10 @@ min h. Runs take a tenth of a second each, so a sweep is interactive.
 """
 from __future__ import annotations
 
+from collections.abc import Sequence
+from pathlib import Path
+from typing import Any
+
 import numpy as np
 
 from ..core.metrics import metrics
@@ -25,10 +29,10 @@ def parse_range(text: str) -> np.ndarray:
             return np.round(np.arange(start, stop + 0.5 * step, step), 12)
         return np.array([float(x) for x in text.split(",")])
     except ValueError:
-        raise ScenarioError(None, f"sweep values {text!r}: expected START:STOP:STEP (STEP > 0) or v1,v2,...")
+        raise ScenarioError(None, f"sweep values {text!r}: expected START:STOP:STEP (STEP > 0) or v1,v2,...") from None
 
 
-def cell(log, T_max: float) -> str:
+def cell(log: Any, T_max: float) -> str:
     """One law's outcome: 'ok 0.37 m / h 182' or 'stop 6.35 s attitude'."""
     m = metrics(log, T_max)
     if not log.completed:
@@ -36,7 +40,7 @@ def cell(log, T_max: float) -> str:
     return f"ok {m['pos_err_Linf']:.3f} m, h_min {m['h_min']:.1f}"
 
 
-def sweep(path, key: str, values, laws, overrides=()) -> list[list[str]]:
+def sweep(path: str | Path, key: str, values: Sequence[float] | np.ndarray, laws: Sequence[str], overrides: Sequence[str] = ()) -> list[list[str]]:
     """Rows [value, outcome per law] of the sweep (strings)."""
     rows = []
     for v in values:
@@ -46,7 +50,7 @@ def sweep(path, key: str, values, laws, overrides=()) -> list[list[str]]:
     return rows
 
 
-def table(key: str, laws, rows) -> str:
+def table(key: str, laws: Sequence[str], rows: list[list[str]]) -> str:
     """The Markdown table of a sweep."""
     head = f"| {key} | " + " | ".join(laws) + " |\n|---|" + "---|" * len(laws) + "\n"
     return head + "".join("| " + " | ".join(r) + " |\n" for r in rows)

@@ -29,6 +29,9 @@ import math
 import sys
 import time
 import warnings
+from collections.abc import Callable, Sequence
+from pathlib import Path
+from typing import Any
 
 import numpy as np
 
@@ -49,7 +52,7 @@ GROUND_Z_M = 0.0
 AFTER_TOUCHDOWN_S = 2.0
 
 
-def parse_fault(text: str):
+def parse_fault(text: str) -> tuple[str, float, str | None]:
     """'kind@t[:arg]' -> (kind, t s, arg str or None); raises ValueError naming the text."""
     kinds = ("mocap-drop", "servo-corrupt", "servo-overload", "autopilot-close")
     try:
@@ -120,9 +123,9 @@ class _GatedGround:
             self.ground.send(now, t_usec, position, velocity)
 
 
-def run(scenario_path, *, overrides=(), duration=None, autopilot_url=DEFAULTS["autopilot"],
-        mocap_url=DEFAULTS["mocap"], servo_link=DEFAULTS["servo_link"], truth=None, faults=(),
-        signing_key=None, print_fn=print) -> dict:
+def run(scenario_path: str | Path, *, overrides: Sequence[str] = (), duration: float | None = None, autopilot_url: str = DEFAULTS["autopilot"],
+        mocap_url: str = DEFAULTS["mocap"], servo_link: str | None = DEFAULTS["servo_link"], truth: str | Path | None = None, faults: Sequence[str] = (),
+        signing_key: str | Path | None = None, print_fn: Callable[..., None] = print) -> dict:
     """Run the SITL vehicle; returns a summary (periods, failure, faults applied)."""
     from ..link.mavlink_link import load_signing_key, open_link
     from .autopilot import VirtualAutopilot
@@ -167,7 +170,7 @@ def _loop(vehicle, plan, duration, g):
     """Real-time periods of the vehicle with the fault plan until duration (s) or touchdown (the
     vehicle's own clock, which catches up late wake-ups: runtime/sitl/vehicle.py); returns
     (periods run, the verdict: outcome, failure and, at touchdown, its speed and tilt)."""
-    verdict = {}
+    verdict: dict = {}
     landed_at = []                                # vehicle.t of a landing's touchdown
 
     def faults():
@@ -190,7 +193,7 @@ def _loop(vehicle, plan, duration, g):
     return k, verdict or {"outcome": "flying" if vehicle.started else "held", "failure": None}
 
 
-def touchdown(vehicle, g) -> dict | None:
+def touchdown(vehicle: Any, g: float) -> dict | None:
     """None while the vehicle flies (or is held); at touchdown or divergence the verdict (module docstring)."""
     if vehicle.flight.failure is not None:
         return {"outcome": "crashed", "failure": f"the plant {vehicle.flight.failure}"}
@@ -208,7 +211,7 @@ def touchdown(vehicle, g) -> dict | None:
                        f"tilted {math.degrees(tilt):.0f} deg (<= {math.degrees(LANDED_TILT_RAD):.0f})"}
 
 
-def exit_code(summary) -> ExitCode:
+def exit_code(summary: dict) -> ExitCode:
     """The ExitCode of a run's summary: CRASHED when it records a failure, else OK."""
     return ExitCode.CRASHED if summary["failure"] is not None else ExitCode.OK
 

@@ -32,8 +32,8 @@ class VirtualAutopilot:
         self.companion = (int(companion[0]), int(companion[1]))
         self.own = (link.mav.srcSystem, link.mav.srcComponent)
         self.armed = False                     # reported in HEARTBEAT's base_mode
-        self._t_boot: float | None = None
-        self._next_heartbeat: float | None = None
+        self._t_boot: float | None = None       # the first send's time (s): time_boot_ms counts from it
+        self._next_heartbeat = -math.inf        # s; _boot sets it to that first time
         self._controls: np.ndarray | None = None
         self._controls_t = -math.inf
         self.last_companion_heartbeat: float | None = None
@@ -65,7 +65,8 @@ class VirtualAutopilot:
             self._t_boot, self._next_heartbeat = now, now
 
     def _time_boot_ms(self, now: float) -> int:
-        return int((now - self._t_boot) * 1000.0) & 0xFFFFFFFF
+        t_boot = now if self._t_boot is None else self._t_boot
+        return int((now - t_boot) * 1000.0) & 0xFFFFFFFF
 
     # ------------------------------------------------------------------ companion -> autopilot
     def latest_controls(self, now: float) -> tuple[np.ndarray | None, float]:

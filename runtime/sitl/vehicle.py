@@ -69,7 +69,7 @@ class SitlVehicle:
         self.offsets = servo_offsets(scenario.servos, scenario.seed)
         self.T_max = scenario.motors["T_max"]
         self.rng = np.random.default_rng([scenario.seed if rng_seed is None else rng_seed, 0x517])
-        self.mocap_queue = collections.deque()
+        self.mocap_queue: collections.deque = collections.deque()
         self.last_mocap = None
         self.next_mocap = 0.0
         self.t = 0.0
@@ -79,7 +79,7 @@ class SitlVehicle:
         self.started = False                 # the plant moves from the companion's first command on
         self.resting = None                  # the state reported after a landing (rest_on_ground)
         self.t_start = None                  # s, sensor-clock time of that command
-        self.timing = {"late_wakeups": 0, "caught_up_periods": 0, "lost_periods": 0, "max_behind_periods": 0}
+        self.timing: dict[str, float] = {"late_wakeups": 0, "caught_up_periods": 0, "lost_periods": 0, "max_behind_periods": 0}
 
     # ------------------------------------------------------------------ one period
     def step(self, now: float, report: bool = True, t_wall: float | None = None) -> None:
@@ -155,6 +155,7 @@ class SitlVehicle:
 
     def _record(self, state):
         tr = self.truth
+        assert self.t_start is not None                 # recorded from the first command on
         tr["t"].append(self.t - self.t_start)       # s since the companion's first command
         tr["q"].append(state["q"])
         tr["alpha"].append(state["alpha"])

@@ -21,6 +21,7 @@ import sympy as sp
 # controller's derivation that this model cross-checks.
 from derive.plant import CORNERS, D_SIGN, build_symbolic  # noqa: F401  (re-exported)
 
+
 @dataclass(frozen=True)
 class Model:
     """Lambdified Kane's equations ``M_k(q, prop, params) u' = F_k(q, u, prop, T, params)``."""
