@@ -119,7 +119,7 @@ class ParameterError(InputError):
     KEY_FORMAT = "parameter '{key}': "
 
     @property
-    def field(self):
+    def field(self) -> str | None:
         """The offending field name (the error's key), or None."""
         return self.key
 

@@ -118,7 +118,7 @@ class Run:
     def col(self, name: str) -> np.ndarray:
         return np.asarray(self.log.columns[name], dtype=float)
 
-    def norm(self, names) -> np.ndarray:
+    def norm(self, names: Iterable[str]) -> np.ndarray:
         """Euclidean norm, row by row, of the named columns."""
         return np.sqrt(sum(self.col(n) ** 2 for n in names))
 

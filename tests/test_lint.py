@@ -90,7 +90,7 @@ def stubtest(site: Path, tmp_path: Path) -> subprocess.CompletedProcess:
 
 def test_stubtest_reports_a_planted_stub_mismatch(tmp_path):
     """A copy of the installed package whose kernels.pyi gains a function the extension lacks and
-    gives lyapunov_p a wrong argument name."""
+    loses the real_bytes the extension has."""
     (tmp_path / "none.ini").write_text("[mypy]\n")
     site = tmp_path / "site"
     shutil.copytree(installed_package(), site / "tiltmrac", ignore=shutil.ignore_patterns("runtime", "derive",
@@ -99,13 +99,12 @@ def test_stubtest_reports_a_planted_stub_mismatch(tmp_path):
     assert clean.returncode == 0, clean.stdout + clean.stderr
     stub = site / "tiltmrac" / "kernels.pyi"
     text = stub.read_text()
-    assert "def lyapunov_p(KP: Array," in text
-    stub.write_text(text.replace("def lyapunov_p(KP: Array,", "def lyapunov_p(K_P: Array,")
-                    + "\ndef planted(x: float) -> float: ...\n")
+    line = next(ln for ln in text.splitlines(keepends=True) if ln.startswith("real_bytes: int"))
+    stub.write_text(text.replace(line, "") + "\ndef planted(x: float) -> float: ...\n")
     res = stubtest(site, tmp_path)
     assert res.returncode == 1, res.stdout + res.stderr
     assert "tiltmrac.kernels.planted is not present at runtime" in res.stdout, res.stdout
-    assert "tiltmrac.kernels.lyapunov_p is inconsistent" in res.stdout and '"K_P"' in res.stdout, res.stdout
+    assert "tiltmrac.kernels.real_bytes is not present in stub" in res.stdout, res.stdout
 
 
 # ------------------------------------------------------------------------------------ annotations

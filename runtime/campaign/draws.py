@@ -55,7 +55,7 @@ class Vary:
         """The column name of this key in runs.parquet."""
         return self.key + "".join(f"[{i}]" for i in self.index)
 
-    def sample(self, rng) -> float:
+    def sample(self, rng: np.random.Generator) -> float:
         if self.kind == "uniform":
             return float(rng.uniform(*self.args))
         if self.kind == "normal":

@@ -43,6 +43,7 @@ from dataclasses import dataclass
 from typing import Protocol, runtime_checkable
 
 import numpy as np
+from numpy.typing import ArrayLike
 
 from ..link.frames import attitude_from_mavlink
 from ..link.mavlink_link import MavlinkLink, mavlink
@@ -84,7 +85,7 @@ class Autopilot(Protocol):
     def link_age(self, now: float) -> float:
         """Seconds since the last accepted packet of any kind from the autopilot (inf before the first)."""
 
-    def send_thrusts(self, T) -> np.ndarray:
+    def send_thrusts(self, T: ArrayLike) -> np.ndarray:
         """Command the four thrusts T (N); returns the normalized commands sent."""
 
 
@@ -179,7 +180,7 @@ class MavlinkAutopilot:
         self.custom_mode = int(msg.custom_mode)
         self.system_status = int(msg.system_status)
 
-    def send_thrusts(self, T) -> np.ndarray:
+    def send_thrusts(self, T: ArrayLike) -> np.ndarray:
         """Send thrusts T (4,) N as SET_ACTUATOR_CONTROL_TARGET group 0; returns the normalized (4,) sent.
 
         A non-finite thrust raises ValueError before anything is sent.

@@ -97,7 +97,7 @@ class EventTally:
         self._last: dict = {}               # key tuple -> clock time of its last line
         self.totals: dict = {}              # key tuple -> count
 
-    def note(self, key: dict, n: int = 1, **sample) -> None:
+    def note(self, key: dict, n: int = 1, **sample: object) -> None:
         """Count n occurrences of key; write a line now when the key has none from the last period_s."""
         k = tuple(key.items())
         with self._lock:
@@ -254,7 +254,7 @@ class FlightRecorder:
             except ValueError:                       # closed meanwhile: close() flushed them first
                 pass
 
-    def event(self, kind: str, **fields) -> None:
+    def event(self, kind: str, **fields: object) -> None:
         """Append one event line to events.jsonl: kind, t_wall (unix s) and fields (JSON-safe; t: flight s)."""
         line = json.dumps(jsonable({"kind": kind, "t_wall": time.time(), **fields}), allow_nan=False)
         with self._event_lock:

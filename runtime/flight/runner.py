@@ -120,7 +120,7 @@ class TiltFeedback:
     rate: np.ndarray = field(default_factory=lambda: np.zeros(4))
     t_read: np.ndarray = field(default_factory=lambda: np.full(4, np.nan))
 
-    def update(self, now, alpha_new):
+    def update(self, now: float, alpha_new: np.ndarray | None) -> None:
         """Take the servo bus's latest angles (4,) rad (NaN where not yet read)."""
         if alpha_new is None:
             return
@@ -131,7 +131,7 @@ class TiltFeedback:
                 self.rate[i] = (a - self.alpha[i]) / (now - self.t_read[i])
             self.alpha[i], self.t_read[i] = a, now
 
-    def measured(self, fallback):
+    def measured(self, fallback: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """alpha (4,) with the commanded tilts where a servo has not answered yet, and rates (4,)."""
         return np.where(np.isfinite(self.alpha), self.alpha, fallback), self.rate.copy()
 

@@ -59,6 +59,7 @@ from typing import Any
 
 import numpy as np
 from dynamixel_sdk import COMM_RX_CORRUPT, COMM_RX_TIMEOUT, COMM_SUCCESS, GroupSyncWrite, PacketHandler, PortHandler
+from numpy.typing import ArrayLike
 
 from ..link.ax12 import (
     ADDR_GOAL_POSITION,
@@ -266,7 +267,7 @@ class ServoBus:
         self.close()
 
     # -- the loop's calls --------------------------------------------------------------
-    def ticks_for(self, alpha) -> np.ndarray:
+    def ticks_for(self, alpha: ArrayLike) -> np.ndarray:
         """Goal ticks (n,) int for tilts ``alpha`` (n,) rad; a non-finite alpha keeps its goal."""
         a = np.asarray(alpha, dtype=float).reshape(len(self.ids))
         a = np.clip(a, -self.limit_rad, self.limit_rad)
@@ -274,11 +275,11 @@ class ServoBus:
         raw = np.where(np.isfinite(raw), raw, self._goal)
         return np.clip(raw, 0, TICKS_MAX).astype(int)
 
-    def alpha_for(self, ticks) -> np.ndarray:
+    def alpha_for(self, ticks: ArrayLike) -> np.ndarray:
         """Tilts (n,) rad for ticks (n,): the inverse of ``ticks_for`` within the limits."""
         return self.direction * (np.asarray(ticks, float) - self.zero_ticks) * RAD_PER_TICK
 
-    def write_goals(self, alpha) -> np.ndarray:
+    def write_goals(self, alpha: ArrayLike) -> np.ndarray:
         """Send the goals for ``alpha`` (n,) rad in one SYNC_WRITE; returns the ticks sent."""
         self._require_open()
         ticks = self.ticks_for(alpha)

@@ -16,6 +16,7 @@ from __future__ import annotations
 import math
 
 import numpy as np
+from numpy.typing import ArrayLike
 
 MODELS = ("linear-at-hover", "quadratic")
 
@@ -41,7 +42,7 @@ class ThrustMap:
         self.s_hover = math.sqrt(self.hover_fraction)         # n at hover
         self.T_hover = self.hover_fraction * self.T_max       # N
 
-    def normalized(self, T) -> np.ndarray:
+    def normalized(self, T: ArrayLike) -> np.ndarray:
         """Thrust(s) T (N, any shape) -> normalized command(s) in [0, 1], same shape."""
         T = _finite(T, "thrust")
         if self.model == "quadratic":
@@ -50,10 +51,10 @@ class ThrustMap:
             n = self.s_hover + (T - self.T_hover) / (2.0 * self.T_max * self.s_hover)
         return np.clip(n, 0.0, 1.0)
 
-    def thrust(self, n) -> np.ndarray:
+    def thrust(self, n: float | np.ndarray) -> np.ndarray:
         """Normalized command(s) n (clipped to [0, 1]) -> the thrust the motor realizes, T_max n^2 (N)."""
-        n = np.clip(_finite(n, "normalized command"), 0.0, 1.0)
-        return self.T_max * n * n
+        c = np.clip(_finite(n, "normalized command"), 0.0, 1.0)
+        return self.T_max * c * c
 
     def __repr__(self) -> str:
         return f"ThrustMap(T_max={self.T_max}, hover_fraction={self.hover_fraction}, model={self.model!r})"

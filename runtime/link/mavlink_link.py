@@ -66,7 +66,7 @@ import struct
 import time
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Iterable, Protocol
+from typing import Any, Iterable, Protocol
 
 from pymavlink.dialects.v20 import common as mavlink
 
@@ -338,7 +338,7 @@ class MavlinkLink:
         readable, _, _ = select.select([self.transport.sock], [], [], max(timeout_s, 0.0))
         return bool(readable)
 
-    def send(self, msg) -> None:
+    def send(self, msg: Any) -> None:
         """Send one message (built with self.mav.<name>_encode), signed when the link signs."""
         self.mav.send(msg)
 

@@ -32,6 +32,7 @@ from pathlib import Path
 from typing import Any
 
 import numpy as np
+from numpy.typing import ArrayLike
 
 from .. import params as _params
 from ..core.geometry import frame_properties
@@ -165,7 +166,7 @@ class Scenario:
             _controller_params(controller, law, self.path)
         return dataclasses.replace(self, controller=controller)
 
-    def reference(self, t) -> dict:
+    def reference(self, t: ArrayLike) -> dict:
         """The reference at times t (s): the fields of tr_ref (cpp/tr_controller.h).
 
         t: scalar or (N,). Minimum-jerk segments through the waypoints

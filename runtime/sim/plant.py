@@ -117,7 +117,8 @@ class Plant:
         self.reset(np.zeros(6))
 
     # ------------------------------------------------------------------ state
-    def reset(self, q0, qdot0=None, alpha0=None, T0=None):
+    def reset(self, q0: np.ndarray, qdot0: np.ndarray | None = None, alpha0: np.ndarray | None = None,
+              T0: np.ndarray | None = None) -> None:
         """Start at pose q0 (6,) with rates qdot0 (6,) (m/s, Euler angle rates rad/s; default 0).
 
         alpha0 (4,): initial tilts (rad, default 0), at rest. T0 (4,): thrusts (N) that set
@@ -133,26 +134,26 @@ class Plant:
         self.Omega_dot = self.spin_rates(np.zeros(4) if T0 is None else _vector(T0, 4, "T0"))
 
     @property
-    def q(self):
+    def q(self) -> np.ndarray:
         """(6,) pose [x, y, z (m, inertial), phi, theta, psi (rad)]."""
         return self.y[:6].copy()
 
     @property
-    def qdot(self):
+    def qdot(self) -> np.ndarray:
         """(6,) [v_A^I (m/s); Euler angle rates Gamma(q) omega (rad/s)]."""
         q = self.y[:6]
         return np.r_[self.y[6:9], kernels.euler_rates_matrix(q) @ self.y[9:12]]
 
     @property
-    def omega(self):
+    def omega(self) -> np.ndarray:
         """(3,) body angular velocity (rad/s, body frame J)."""
         return self.y[9:12].copy()
 
-    def spin_rates(self, T):
+    def spin_rates(self, T: ArrayLike) -> np.ndarray:
         """Signed spin rates Omega_dot (4,) rad/s of thrusts T (4,) N by (27): T = k Omega_dot^2."""
         return SPIN_SIGNS * np.sqrt(np.maximum(T, 0.0) / self.k)
 
-    def measure(self):
+    def measure(self) -> dict:
         """The exact, noise-free measurement (the fields of tr_meas), copies.
 
         Returns dict(q (6,), qdot (6,), alpha (4,), alpha_dot (4,), Omega (4,), Omega_dot (4,)).
@@ -161,7 +162,7 @@ class Plant:
                     Omega=self.Omega.copy(), Omega_dot=self.Omega_dot.copy())
 
     # --------------------------------------------------------------- dynamics
-    def input_forces(self, T, A):
+    def input_forces(self, T: np.ndarray, A: np.ndarray) -> np.ndarray:
         """Generalized input u = Q A T (5,) = body [F_x, F_z, M_x, M_y, M_z] (N, N m).
 
         T (4,) N, A (8, 4) the tilt matrix. (A subclass may override this, e.g. to spin
@@ -169,7 +170,7 @@ class Plant:
         """
         return self.Q @ (A @ T)
 
-    def accelerations(self, y, prop, u):
+    def accelerations(self, y: np.ndarray, prop: np.ndarray, u: np.ndarray) -> np.ndarray:
         """d/dt [q, v, omega] (12,) at state y (12,), propeller state prop (6, 4), input u (5,)."""
         q, v, w = y[:6], y[6:9], y[9:12]
         qdot = np.empty(6)
@@ -191,7 +192,7 @@ class Plant:
         d = (a0 - cmd) * np.exp(-s / self.tilt_tau)
         return cmd + d, -d / self.tilt_tau, d / self.tilt_tau ** 2
 
-    def step(self, T, alpha, duration):
+    def step(self, T: np.ndarray, alpha: np.ndarray, duration: float) -> Plant:
         """Hold thrusts T (4,) N and tilt commands alpha (4,) rad for duration s; integrate.
 
         RK4 with the fixed step ``step_size`` (a shorter last step if duration is not a

@@ -12,6 +12,7 @@ import collections
 import math
 
 import numpy as np
+from numpy.typing import ArrayLike
 
 from ..link.frames import attitude_to_mavlink
 from ..link.mavlink_link import MavlinkLink, mavlink
@@ -40,7 +41,7 @@ class VirtualAutopilot:
         self.dropped: collections.Counter = collections.Counter()   # reason -> count
 
     # ------------------------------------------------------------------ autopilot -> companion
-    def send_state(self, now: float, euler, omega) -> None:
+    def send_state(self, now: float, euler: ArrayLike, omega: ArrayLike) -> None:
         """Send ATTITUDE of tiltmrac's euler (3,) rad and omega (3,) rad/s; a HEARTBEAT when one is due."""
         self._boot(now)
         roll, pitch, yaw, p, q, r = attitude_to_mavlink(euler, omega)

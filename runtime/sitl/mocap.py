@@ -8,6 +8,7 @@ type is MAV_ESTIMATOR_TYPE_MOCAP.
 from __future__ import annotations
 
 import numpy as np
+from numpy.typing import ArrayLike
 
 from ..link.frames import attitude_to_mavlink, ours_to_ned, quaternion_from_euler
 from ..link.mavlink_link import MavlinkLink, mavlink
@@ -23,7 +24,7 @@ class VirtualGroundStation:
         self.sent = 0
         self.last_sent: float | None = None     # s, the clock passed to send
 
-    def send(self, now: float, t_usec: int, position, velocity, euler=None) -> None:
+    def send(self, now: float, t_usec: int, position: ArrayLike, velocity: ArrayLike, euler: ArrayLike | None = None) -> None:
         """Send one sample: position (3,) m and velocity (3,) m/s (NaN if unknown) in tiltmrac's frame.
 
         t_usec: the capture time (us); euler (3,) rad in tiltmrac's convention, when the

@@ -216,7 +216,7 @@ class VirtualServoBus:
         with self._lock:
             return np.array([self._word(i, ADDR_GOAL) for i in self.ids], dtype=int)
 
-    def set_present_ticks(self, ticks) -> None:
+    def set_present_ticks(self, ticks: np.ndarray) -> None:
         """Set present position (address 36) of each servo, (n,) ticks clipped to 0..1023."""
         ticks = np.clip(np.rint(np.asarray(ticks, float)), 0, 1023).astype(int)
         if ticks.shape != (len(self.ids),):

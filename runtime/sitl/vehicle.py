@@ -27,6 +27,7 @@ from __future__ import annotations
 import collections
 import time
 import warnings
+from collections.abc import Callable
 
 import numpy as np
 
@@ -164,8 +165,8 @@ class SitlVehicle:
         tr["rope_tension"].append(self.flight.rope_tension())
 
     # ------------------------------------------------------------------ the loop
-    def run(self, duration: float, clock=time.monotonic, sleep=time.sleep, before_step=None,
-            priority: bool = True, until=None) -> int:
+    def run(self, duration: float, clock: Callable[[], float] = time.monotonic, sleep: Callable[[float], None] = time.sleep, before_step: Callable[[], None] | None = None,
+            priority: bool = True, until: Callable[[], bool] | None = None) -> int:
         """Step in real time for ``duration`` s (wall); returns the periods run. Stops on a crash,
         or when until() (called after every period) returns true.
 
