@@ -41,7 +41,7 @@ def planted_tree(tmp_path: Path, append: str) -> Path:
 # ------------------------------------------------------------------------------------ the makefile
 def test_make_test_runs_lint_and_ci_runs_make_test():
     """`make test` depends on `make lint`, whose recipe runs ruff, mypy and stubtest; .ci/run is make test."""
-    out = run(["make", "-n", "-W", "pyproject.toml", "test"], ROOT).stdout   # -n: print, run nothing
+    out = run(["make", "-n", "test"], ROOT).stdout   # -n: print, run nothing
     assert "ruff check" in out and "bin/mypy" in out and "mypy.stubtest" in out, out
     assert out.index("mypy.stubtest") < out.index("pytest")
     assert "make test" in (ROOT / ".ci" / "run").read_text()
