@@ -55,18 +55,25 @@ from __future__ import annotations
 import math
 import select
 import time
+from typing import Any
 
 import numpy as np
 from dynamixel_sdk import COMM_RX_CORRUPT, COMM_RX_TIMEOUT, COMM_SUCCESS, GroupSyncWrite, PacketHandler, PortHandler
+from numpy.typing import ArrayLike
 
-from ..link.ax12 import ERROR_BITS, RAD_PER_TICK, TICKS_MAX
+from ..link.ax12 import (
+    ADDR_GOAL_POSITION,
+    ADDR_MOVING_SPEED,
+    ADDR_PRESENT_POSITION,
+    ADDR_TORQUE_ENABLE,
+    ERROR_BITS,
+    MODEL_AX12A,
+    RAD_PER_TICK,
+    TICKS_MAX,
+)
 
-ADDR_TORQUE_ENABLE = 24
-ADDR_GOAL_POSITION = 30
-ADDR_MOVING_SPEED = 32
-ADDR_PRESENT_POSITION = 36
 #: Model numbers (address 0) with the AX-12A's control table: AX-12/12A, AX-18A, AX-12W.
-AX_MODELS = {12: "AX-12A", 18: "AX-18A", 300: "AX-12W"}
+AX_MODELS = {MODEL_AX12A: "AX-12A", 18: "AX-18A", 300: "AX-12W"}
 #: The default tilt limit (rad): configs/paper.toml's alpha_max, 60 deg.
 DEFAULT_LIMIT_RAD = math.pi / 3
 #: Pings per servo in ``open()`` before it is declared missing.
@@ -161,7 +168,10 @@ class ServoBus:
         self.read_times = np.full(n, np.nan)  # time.monotonic() of each servo's newest read (s)
         self._goal = np.rint(self.zero_ticks).astype(int)
         self._next, self._calls = 0, 0
-        self._port = self._ph = self._sync = None
+        # dynamixel_sdk's port, packet handler and sync writer (the SDK has no types); set by open()
+        self._port: Any = None
+        self._ph: Any = None
+        self._sync: Any = None
 
     # -- open / close ------------------------------------------------------------------
     def open(self) -> "ServoBus":
@@ -257,7 +267,7 @@ class ServoBus:
         self.close()
 
     # -- the loop's calls --------------------------------------------------------------
-    def ticks_for(self, alpha) -> np.ndarray:
+    def ticks_for(self, alpha: ArrayLike) -> np.ndarray:
         """Goal ticks (n,) int for tilts ``alpha`` (n,) rad; a non-finite alpha keeps its goal."""
         a = np.asarray(alpha, dtype=float).reshape(len(self.ids))
         a = np.clip(a, -self.limit_rad, self.limit_rad)
@@ -265,11 +275,11 @@ class ServoBus:
         raw = np.where(np.isfinite(raw), raw, self._goal)
         return np.clip(raw, 0, TICKS_MAX).astype(int)
 
-    def alpha_for(self, ticks) -> np.ndarray:
+    def alpha_for(self, ticks: ArrayLike) -> np.ndarray:
         """Tilts (n,) rad for ticks (n,): the inverse of ``ticks_for`` within the limits."""
         return self.direction * (np.asarray(ticks, float) - self.zero_ticks) * RAD_PER_TICK
 
-    def write_goals(self, alpha) -> np.ndarray:
+    def write_goals(self, alpha: ArrayLike) -> np.ndarray:
         """Send the goals for ``alpha`` (n,) rad in one SYNC_WRITE; returns the ticks sent."""
         self._require_open()
         ticks = self.ticks_for(alpha)
