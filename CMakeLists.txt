@@ -41,3 +41,6 @@ install(FILES ${CMAKE_SOURCE_DIR}/generated/interface.py DESTINATION tiltmrac)
 # The package's own __init__: scikit-build-core maps folders by their last name (and a file only
 # to the same name), so the top-level tiltmrac/__init__.py is installed from runtime/package_init.py.
 install(FILES ${CMAKE_SOURCE_DIR}/runtime/package_init.py DESTINATION tiltmrac RENAME __init__.py)
+# py.typed (PEP 561): the package carries its types (the extensions' stubs, the runtime's hints); a
+# single file mapped in pyproject's wheel.packages lands under its folder's name, not at the top
+install(FILES ${CMAKE_SOURCE_DIR}/runtime/py.typed DESTINATION tiltmrac)

@@ -299,9 +299,8 @@ def _fly(args):
 
 
 def _sitl(args):
-    from .sitl import app
-
     from .link.mavlink_link import parse_url
+    from .sitl import app
 
     for text in args.fault:
         try:

@@ -298,7 +298,7 @@ class _UdpTransport:
         except ConnectionRefusedError:               # ICMP port unreachable from an earlier send
             return None
 
-    def note_peer(self, addr: tuple) -> None:
+    def note_peer(self, addr: tuple | None) -> None:
         """Remember addr as the peer to reply to (udpin; called for accepted packets only)."""
         if self.mode == "udpin":
             self.peer = addr
@@ -334,7 +334,8 @@ class _StreamTransport:
 
     def __init__(self, ep: Endpoint):
         self.mode, self.path = ep.mode, ep.path
-        self._serial = self._slave = None
+        self._serial: Any = None                     # a pyserial Serial (untyped), or None
+        self._slave: int | None = None
         self._link: str | None = None
         self.unsent = 0                              # packets dropped (or cut) at a full tty buffer
         self.read_errors = 0                         # reads that failed (a device that went away)
@@ -346,7 +347,7 @@ class _StreamTransport:
         os.set_inheritable(self.fd, False)
 
     def _open_serial(self, ep: Endpoint) -> int:
-        import serial                                # pyserial; only a serial link needs it
+        import serial  # pyserial; only a serial link needs it
 
         try:
             self._serial = serial.Serial(ep.path, ep.baud, timeout=0, write_timeout=0, exclusive=True)
