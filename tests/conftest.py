@@ -16,13 +16,20 @@ in an end-to-end module is slow without anyone marking it:
 * the tests of SLOW_TESTS: README blocks that fly in real time or start a Dask cluster, the strict
   compile of generated/, whole or long simulated flights and the CLI's four-law paper and campaign runs.
 
+DDS (the PX4 uXRCE-DDS link, runtime/link/dds.py): CYCLONEDDS_URI is set to the loopback-only
+configuration for the whole session, here, before any test module imports cyclonedds, so that no
+test's discovery leaves the machine (a child process inherits it too); the fixture `dds_domain`
+gives each test its own domain id, so that concurrent runs on the machine do not see each other.
+
 The property tests set their own example counts (``@settings(max_examples=n)``), which a hypothesis
 profile cannot lower. Under the profile FAST_PROFILE each runs ``fast_examples(n)`` of them instead:
 the same strategies and the same derandomized first examples, fewer of them, so the quick run still
 exercises every property and `make test` still proves each one with its full count.
 """
 import math
+import os
 import sys
+import zlib
 from pathlib import Path
 
 import pytest
@@ -32,6 +39,23 @@ ROOT = Path(__file__).resolve().parents[1]
 for p in (ROOT, ROOT / "tests"):
     if str(p) not in sys.path:
         sys.path.insert(0, str(p))
+
+from tiltmrac.runtime.link.dds import DOMAIN_IDS, LOOPBACK_CONFIG  # noqa: E402
+
+os.environ["CYCLONEDDS_URI"] = LOOPBACK_CONFIG
+
+
+def dds_domain_for(key: str) -> int:
+    """A DDS domain id (0..232) for key (a test's node id) and this process: one test, one domain,
+    and another process running the same test most likely on another."""
+    return zlib.crc32(f"{key}:{os.getpid()}".encode()) % len(DOMAIN_IDS)
+
+
+@pytest.fixture
+def dds_domain(request) -> int:
+    """This test's DDS domain id (dds_domain_for its node id)."""
+    return dds_domain_for(request.node.nodeid)
+
 
 #: a module whose name contains one of these runs in real time or floods processes
 SLOW_MODULE_WORDS = ("e2e", "flood", "load")
