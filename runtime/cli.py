@@ -300,6 +300,12 @@ def _fly(args):
     except ServoBusError as err:                     # the servos never answered: nothing flew
         print(f"tiltmrac: error: servos: {_one_line(err)}", file=sys.stderr)
         return ExitCode.LINK_FAILED
+    except Exception as err:                         # PX4 refused offboard or arming, or stayed silent
+        px4 = sys.modules.get(f"{__package__}.flight.px4_dds")
+        if px4 is None or not isinstance(err, px4.Px4Error):
+            raise
+        print(f"tiltmrac: error: autopilot: {_one_line(err)}", file=sys.stderr)
+        return ExitCode.LINK_FAILED
     return ExitCode[summary["outcome"]]
 
 

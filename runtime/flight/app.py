@@ -1,7 +1,10 @@
 """``tiltmrac fly CONFIG``: open the links of a fly configuration, run the loop, close the log.
 
-The links (docs/flying.md): the autopilot over MAVLink 2 (pymavlink), motion capture as
-MAVLink ODOMETRY, the four AX-12A over Dynamixel Protocol 1.0 (dynamixel-sdk). Failsafes
+The links (docs/flying.md): the autopilot over MAVLink 2 (pymavlink; ``[autopilot] link =
+"mavlink"``) or over PX4's uXRCE-DDS bridge (``link = "px4-dds"``, runtime/flight/px4_dds.py:
+the offboard handshake runs here, after every other link is up, before the loop starts), motion
+capture as MAVLink ODOMETRY, the four AX-12A over Dynamixel Protocol 1.0 (dynamixel-sdk; or
+ActuatorServos through the px4-dds link, ``[servos] link = "px4"``). Failsafes
 and mode changes go to DIR/events.jsonl, rejected packets and servo bus faults too, as
 rate-limited counts (``rejected``, ``servo_fault``: one line per link and reason, or servo
 and fault, per second at most; totals in run.json's summary); every cycle to
@@ -34,32 +37,86 @@ from .runner import FAILSAFE, Runner
 STARTUP_S = 10.0
 
 
-def open_links(cfg, on_reject, on_servo_fault=None):
+def open_links(cfg, on_reject, on_servo_fault=None, rate_hz=150.0):
     """(autopilot, mocap, servos) of a validated fly configuration; servos opened (raises naming the id).
 
     on_reject(link, reason, msg_type, src): each rejected packet ("autopilot" or "mocap");
-    on_servo_fault(servo_id, what, text): each failed servo read or write.
+    on_servo_fault(servo_id, what, text): each failed servo read or write; rate_hz: the loop's rate
+    (the px4-dds link streams OffboardControlMode at it). With the px4-dds link, PX4 is put in
+    offboard and armed last (px4_dds.Px4Error when it refuses or stays silent; the links opened
+    so far are closed again).
     """
-    from .autopilot import MavlinkAutopilot
     from ..link.mavlink_link import load_signing_key, open_link
     from .mocap import MocapReceiver
-    from .servos import ServoBus
     from .thrust_map import ThrustMap
 
     a, m, s, sec = cfg["autopilot"], cfg["mocap"], cfg["servos"], cfg["security"]
     key = load_signing_key(sec["signing_key"]) if sec["signing_key"] else None
     common = dict(source_system=a["system_id"], source_component=a["component_id"], signing_key=key,
                   require_signing=sec["require_signing"], allow_remote=sec["allow_remote"])
-    ap_link = open_link(a["url"], allowed=[(a["target_system"], a["target_component"])],
-                        on_reject=lambda *r: on_reject("autopilot", *r), **common)
-    mocap_link = open_link(m["url"], allowed=[(m["source_system"], m["source_component"])],
-                           on_reject=lambda *r: on_reject("mocap", *r), **common)
+    mocap = MocapReceiver(open_link(m["url"], allowed=[(m["source_system"], m["source_component"])],
+                                    on_reject=lambda *r: on_reject("mocap", *r), **common))
     thrust_map = ThrustMap(a["T_max"], a["hover_fraction"], model=a["thrust_model"])
-    autopilot = MavlinkAutopilot(ap_link, thrust_map, a["target_system"], a["target_component"])
-    servos = _open_servos(lambda: ServoBus(s["port"], s["baud"], ids=s["ids"], zero_ticks=s["zero_ticks"],
-                                           direction=s["direction"], read_every=s["read_every"],
-                                           latency_ms=s["latency_ms"], on_fault=on_servo_fault))
-    return autopilot, MocapReceiver(mocap_link), servos
+    autopilot = servos = None
+    try:
+        if a["link"] == "px4-dds":
+            autopilot = _px4_autopilot(cfg, thrust_map, rate_hz)
+        else:
+            from .autopilot import MavlinkAutopilot
+            ap_link = open_link(a["url"], allowed=[(a["target_system"], a["target_component"])],
+                                on_reject=lambda *r: on_reject("autopilot", *r), **common)
+            autopilot = MavlinkAutopilot(ap_link, thrust_map, a["target_system"], a["target_component"])
+        servos = _servo_sink(cfg, autopilot, on_servo_fault)
+        if a["link"] == "px4-dds":
+            _engage(cfg, autopilot, mocap)
+    except BaseException:
+        _close_links(autopilot, mocap, servos)
+        raise
+    return autopilot, mocap, servos
+
+
+def _px4_autopilot(cfg, thrust_map, rate_hz):
+    """The px4-dds autopilot of the configuration on its own participant (not engaged yet)."""
+    from ..link import dds
+    from .px4_dds import Px4DdsAutopilot
+
+    a = cfg["autopilot"]
+    participant = dds.Participant(a["dds_domain"], a["dds_config"] or None)
+    try:
+        return Px4DdsAutopilot(participant, a["px4_version"], thrust_map, target_system=a["target_system"],
+                               target_component=a["target_component"], source_system=a["system_id"],
+                               source_component=a["component_id"], stream_period_s=1.0 / rate_hz)
+    except BaseException:
+        participant.close()
+        raise
+
+
+def _servo_sink(cfg, autopilot, on_servo_fault):
+    """The tilts' sink: the AX-12A bus (opened, retried while its port appears) or ActuatorServos via PX4."""
+    from .servos import DEFAULT_LIMIT_RAD, ServoBus
+
+    s = cfg["servos"]
+    if s["link"] == "px4":
+        from .px4_dds import Px4Servos
+        return Px4Servos(autopilot, DEFAULT_LIMIT_RAD, direction=s["direction"])
+    return _open_servos(lambda: ServoBus(s["port"], s["baud"], ids=s["ids"], zero_ticks=s["zero_ticks"],
+                                         direction=s["direction"], read_every=s["read_every"],
+                                         latency_ms=s["latency_ms"], on_fault=on_servo_fault))
+
+
+def _engage(cfg, autopilot, mocap):
+    """PX4 to offboard and armed (px4_dds.Px4DdsAutopilot.engage) once the motion capture is fresh, the
+    motion capture forwarded to PX4 meanwhile; STARTUP_S for PX4 and the motion capture to answer."""
+    timeout_s = cfg["mocap"]["timeout_ms"] * 1e-3
+
+    def pump(now):
+        mocap.update(now)
+        autopilot.send_mocap(mocap.latest, now)
+
+    def mocap_fresh(now):
+        return mocap.latest is not None and now - mocap.latest.t_recv <= timeout_s
+
+    autopilot.engage(STARTUP_S, ready=mocap_fresh, pump=pump)
 
 
 def _open_servos(make, deadline_s=STARTUP_S):
@@ -112,7 +169,7 @@ def fly(config_path, overrides=(), *, out=None, force=False, print_fn=print) -> 
 
     links = None
     try:
-        links = open_links(cfg, on_reject, on_servo_fault)
+        links = open_links(cfg, on_reject, on_servo_fault, rate_hz=scenario.controller["rate_hz"])
         recorder = FlightRecorder(claim_out_dir(out_dir, force=force), law=cfg[""]["law"],
                                   scenario_name=scenario.name, T_max=cfg["autopilot"]["T_max"],
                                   nominal_period_s=1.0 / scenario.controller["rate_hz"])
@@ -202,7 +259,10 @@ def _failure(runner):
 
 
 def _close_links(autopilot, mocap, servos):
-    for close in (getattr(servos, "close", None), getattr(getattr(autopilot, "link", None), "close", None),
+    """Close what is open (any of them may be None): servos, the autopilot (the px4-dds link closes
+    itself: NaN to the motors and disarm while in control), the motion capture."""
+    for close in (getattr(servos, "close", None), getattr(autopilot, "close", None)
+                  or getattr(getattr(autopilot, "link", None), "close", None),
                   getattr(getattr(mocap, "link", None), "close", None)):
         if close is not None:
             try:

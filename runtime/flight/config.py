@@ -5,13 +5,18 @@
     duration_s = 30.0                        # s, the mission (reference) time; then the vehicle lands
     out = "runs/flight"                      # the run directory (log, events, metrics)
 
-    [autopilot]  url, system_id, component_id, target_system, target_component,
-                 heartbeat_timeout_s, attitude_timeout_s, thrust_model ("linear-at-hover" | "quadratic"),
-                 hover_fraction, T_max (N), motor_time_constant_s (the spin-rate model's lag)
+    [autopilot]  link ("mavlink" | "px4-dds"), url (the MAVLink link's), system_id, component_id,
+                 target_system, target_component, heartbeat_timeout_s, attitude_timeout_s,
+                 thrust_model ("linear-at-hover" | "quadratic"), hover_fraction, T_max (N),
+                 motor_time_constant_s (the spin-rate model's lag); the px4-dds link's
+                 (docs/px4-dds.md): px4_version ("1.15" | "1.16" | "1.17"), dds_domain (PX4's
+                 UXRCE_DDS_DOM_ID), dds_config (Cyclone XML or a file:// URI; "" =
+                 runtime/link/dds.py's loopback-only configuration)
     [mocap]      url, source_system, source_component, timeout_ms
     [servos]     port, baud, ids, zero_ticks, direction, read_every, latency_ms (the adapter's latency
                  timer, in the SDK's reply timeout), error_mask (names of Protocol 1.0
-                 error bits that trigger the failsafe), max_comm_failures
+                 error bits that trigger the failsafe), max_comm_failures, link ("dynamixel": the
+                 AX-12A bus | "px4": ActuatorServos through the px4-dds link)
     [security]   signing_key (path or ""), require_signing, allow_remote (bind beyond loopback)
     [failsafe]   land_rate_m_s, ground_z_m, h_violation_s, controller_errors
 
@@ -31,6 +36,10 @@ import os
 from ..core.laws import LAWS
 from ..core.schema import InputError, Rule, apply_set, check_keys, dotted, parse_set, positive, read_toml, read_value
 from ..link.ax12 import ERROR_BITS as _AX12_ERROR_BITS
+from ..link.px4_msgs import VERSIONS as PX4_VERSIONS
+
+AUTOPILOT_LINKS = ("mavlink", "px4-dds")
+SERVO_LINKS = ("dynamixel", "px4")
 
 THRUST_MODELS = ("linear-at-hover", "quadratic")
 #: The names error_mask may list, in bit order (Protocol 1.0's status error byte, runtime/link/ax12.py).
@@ -48,7 +57,9 @@ def _ids(lo, hi):
 RULES = {
     "": {"mission": Rule("str"), "law": Rule("str", choices=tuple(LAWS)), "duration_s": positive("s"),
          "out": Rule("str")},
-    "autopilot": {"url": Rule("str"), "system_id": _ids(1, 255), "component_id": _ids(0, 255),
+    "autopilot": {"link": Rule("str", choices=AUTOPILOT_LINKS), "url": Rule("str"),
+                  "px4_version": Rule("str", choices=PX4_VERSIONS), "dds_domain": _ids(0, 232),
+                  "dds_config": Rule("str"), "system_id": _ids(1, 255), "component_id": _ids(0, 255),
                   "target_system": _ids(1, 255), "target_component": _ids(0, 255),
                   "heartbeat_timeout_s": positive("s"), "attitude_timeout_s": positive("s"),
                   "thrust_model": Rule("str", choices=THRUST_MODELS),
@@ -58,7 +69,8 @@ RULES = {
               "timeout_ms": positive("ms")},
     "servos": {"port": Rule("str"), "baud": _ids(1, 10_000_000), "ids": Rule("list"), "zero_ticks": Rule("list"),
                "direction": Rule("list"), "read_every": _ids(1, 1_000_000), "latency_ms": positive("ms"),
-               "error_mask": Rule("list"), "max_comm_failures": _ids(1, 1_000_000)},
+               "error_mask": Rule("list"), "max_comm_failures": _ids(1, 1_000_000),
+               "link": Rule("str", choices=SERVO_LINKS)},
     "security": {"signing_key": Rule("str"), "require_signing": Rule("bool"), "allow_remote": Rule("bool")},
     "failsafe": {"land_rate_m_s": positive("m/s"), "ground_z_m": Rule("float"), "h_violation_s": positive("s"),
                  "controller_errors": _ids(1, 1_000_000)},
@@ -109,10 +121,22 @@ def _validate(raw, src) -> dict:
     return out
 
 
+def _check_dds_keys(c, bad):
+    """dds_config is XML or an existing file:// URI; px4 servos need the px4-dds autopilot."""
+    a = c["autopilot"]
+    if a["dds_config"] and not (a["dds_config"].lstrip().startswith("<") or a["dds_config"].startswith("file://")):
+        bad("autopilot.dds_config", "must be Cyclone DDS XML (starting with '<') or a file:// URI")
+    if a["dds_config"].startswith("file://") and not os.path.isfile(a["dds_config"][len("file://"):]):
+        bad("autopilot.dds_config", f"{a['dds_config']!r}: no such file")
+    if c["servos"]["link"] == "px4" and a["link"] != "px4-dds":
+        bad("servos.link", "\"px4\" sends the tilts through the PX4 link: it needs autopilot.link = \"px4-dds\"")
+
+
 def _check_values(c, src):
     """The lists of [servos] and the rules across keys (the single values are RULES')."""
     def bad(name, why):
         raise FlyConfigError(name, why, src)
+    _check_dds_keys(c, bad)
     s = c["servos"]
     for k in ("ids", "zero_ticks", "direction"):
         if len(s[k]) != 4 or not all(isinstance(v, int) and not isinstance(v, bool) for v in s[k]):
@@ -136,7 +160,7 @@ def _check_links(c, src):
     from ..link.mavlink_link import load_signing_key, parse_url
 
     sec = c["security"]
-    for section in ("autopilot", "mocap"):
+    for section in ("autopilot", "mocap") if c["autopilot"]["link"] == "mavlink" else ("mocap",):
         try:
             ep = parse_url(c[section]["url"])
         except ValueError as err:

@@ -31,6 +31,7 @@ Failsafes, each logged as an event and a bit of ``failsafe``:
 | MOCAP_STALE | newest position older than mocap.timeout_ms | blind: the position is held at the last sample (velocity 0), the reference holds it for BLIND_HOLD_S, then descends from it at land_rate (a blind landing); once MOCAP_FRESH_SAMPLES new samples in a row are fresh again, the held position is released and the vehicle lands on fresh data: the landing starts again from the measured position |
 | HEARTBEAT_LOST | no accepted packet from the autopilot (any message, not only HEARTBEAT) for autopilot.heartbeat_timeout_s | nothing can reach the motors: stop commanding, tilts to 0, done |
 | ATTITUDE_STALE | no ATTITUDE for autopilot.attitude_timeout_s | as HEARTBEAT_LOST |
+| OFFBOARD_LOST | the autopilot left offboard or disarmed after the link engaged it (``autopilot.offboard_lost``, the px4-dds link: VehicleStatus) | the autopilot flies now (PX4's own failsafe, on the motion capture the link forwards): stop commanding, sending nothing to its motors (not even a stop), tilts to 0, done |
 | SERVO_ERROR | an error bit of servos.error_mask, or a failed read in more than servos.max_comm_failures cycles in a row | land: the reference descends from the current position, tilts keep being commanded |
 | CONTROLLER | an error status (TR_ERR_*) failsafe.controller_errors times in a row, or h <= 0 for failsafe.h_violation_s | land |
 
@@ -86,7 +87,10 @@ from .config import ERROR_BITS
 from .flightlog import MODES
 
 MODE = MODES                        # the state machine's codes in the log's ``mode`` column
-FAILSAFE = {"MOCAP_STALE": 1, "HEARTBEAT_LOST": 2, "ATTITUDE_STALE": 4, "SERVO_ERROR": 8, "CONTROLLER": 16}
+FAILSAFE = {"MOCAP_STALE": 1, "HEARTBEAT_LOST": 2, "ATTITUDE_STALE": 4, "SERVO_ERROR": 8, "CONTROLLER": 16,
+            "OFFBOARD_LOST": 32}
+#: the failsafes after which nothing more can be (or may be) commanded: the loop ends
+STOP_CAUSES = ("HEARTBEAT_LOST", "ATTITUDE_STALE", "OFFBOARD_LOST")
 
 #: New, fresh motion-capture samples in a row that end a blind phase (0.1 s at 150 Hz): one
 #: sample could be a straggler of a failing link; fifteen say it is back.
@@ -275,6 +279,8 @@ class Runner:
         """One control cycle at monotonic time now (s)."""
         self.autopilot.update(now)
         self.mocap.update(now)
+        if hasattr(self.autopilot, "send_mocap"):           # the px4-dds link feeds PX4's estimator
+            self.autopilot.send_mocap(self.mocap.latest, now)
         if now >= self.next_heartbeat and hasattr(self.autopilot, "send_heartbeat"):
             self.autopilot.send_heartbeat()             # the companion's own 1 Hz HEARTBEAT
             self.next_heartbeat = now + 1.0
@@ -304,6 +310,8 @@ class Runner:
             self._trip("HEARTBEAT_LOST", now, age_s=hb_age)
         elif att_age > a["attitude_timeout_s"]:
             self._trip("ATTITUDE_STALE", now, age_s=att_age)
+        elif getattr(self.autopilot, "offboard_lost", None):
+            self._trip("OFFBOARD_LOST", now, why=self.autopilot.offboard_lost)
         if self.mode == "done":
             return
         if mocap_age > self.cfg["mocap"]["timeout_ms"] * 1e-3:
@@ -346,7 +354,7 @@ class Runner:
             return                        # tripped already (a new dropout after a recovery trips again)
         self.failsafe |= bit
         self.event("failsafe", cause=cause, t=self._t(now), mode=self.mode, **info)
-        if cause in ("HEARTBEAT_LOST", "ATTITUDE_STALE"):
+        if cause in STOP_CAUSES:
             self._finish(now, cause)
             return
         if cause == "MOCAP_STALE":
@@ -411,7 +419,10 @@ class Runner:
 
     def _stop_actuators(self):
         try:
-            self.autopilot.send_thrusts(np.zeros(4))
+            if hasattr(self.autopilot, "stop_motors"):       # px4-dds: NaN (stopped), only while in control
+                self.autopilot.stop_motors()
+            else:
+                self.autopilot.send_thrusts(np.zeros(4))
             self.servos.write_goals(np.zeros(4))
         except Exception as err:                      # a dead link must not crash the loop
             self.event("link_error", what=str(err))

@@ -28,8 +28,9 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
-from cyclonedds.core import Qos, Policy
+from cyclonedds.core import InstanceState, Policy, Qos, ReadCondition, SampleState, ViewState, WaitSet
 from cyclonedds.domain import Domain, DomainParticipant
+from cyclonedds.internal import InvalidSample
 from cyclonedds.pub import DataWriter
 from cyclonedds.sub import DataReader
 from cyclonedds.topic import Topic
@@ -202,6 +203,19 @@ class Participant:
         self.participant.__del__()
         self.participant = None
         _release_domain(self.domain_id)
+
+
+def take(reader: DataReader, n: int = 64) -> list:
+    """Up to n samples taken from reader, the data only: the "invalid" samples by which DDS tells that
+    a writer went away or disposed an instance carry no message, and are dropped here."""
+    return [s for s in reader.take(N=n) if not isinstance(s, InvalidSample)]
+
+
+def readable_waitset(participant: Participant, reader: DataReader) -> WaitSet:
+    """A WaitSet that wakes when reader holds a sample not yet read (wait(timeout) > 0)."""
+    ws = WaitSet(participant.participant)
+    ws.attach(ReadCondition(reader, SampleState.NotRead | ViewState.Any | InstanceState.Any))
+    return ws
 
 
 def seconds(s: float) -> int:

@@ -85,3 +85,26 @@ def rotation_from_quaternion(qwxyz) -> np.ndarray:
         [2 * (x * y + w * z), 1 - 2 * (x * x + z * z), 2 * (y * z - w * x)],
         [2 * (x * z - w * y), 2 * (y * z + w * x), 1 - 2 * (x * x + y * y)],
     ])
+
+
+def euler_zyx_from_rotation(R) -> np.ndarray:
+    """[phi, theta, psi] (rad) of R = Rz(psi) Ry(theta) Rx(phi) (3x3), theta in [-pi/2, pi/2]."""
+    R = np.asarray(R, float)
+    theta = -math.asin(max(-1.0, min(1.0, R[2, 0])))
+    return np.array([math.atan2(R[2, 1], R[2, 2]), theta, math.atan2(R[1, 0], R[0, 0])])
+
+
+def attitude_from_px4(q_frd_to_ned, omega_frd) -> tuple[np.ndarray, np.ndarray]:
+    """PX4's VehicleAttitude q ([w, x, y, z], FRD body -> NED) and VehicleAngularVelocity xyz (FRD, rad/s)
+    -> (euler (3,) [phi, theta, psi] rad in (-pi, pi], omega (3,) rad/s) in ours, as attitude_from_mavlink.
+
+    R_ours = C R_ned C (module docstring), its Z-Y-X angles; omega = C omega_frd.
+    """
+    R_ours = C @ rotation_from_quaternion(q_frd_to_ned) @ C
+    return wrap_angle(euler_zyx_from_rotation(R_ours)), ned_to_ours(omega_frd)
+
+
+def attitude_to_px4(euler, omega) -> tuple[np.ndarray, np.ndarray]:
+    """tiltmrac's (euler (3,) rad, omega (3,) rad/s) -> PX4's (q [w, x, y, z] FRD -> NED, omega FRD (3,) rad/s)."""
+    roll, pitch, yaw, p, q, r = attitude_to_mavlink(euler, omega)
+    return quaternion_from_euler(roll, pitch, yaw), np.array([p, q, r])
