@@ -241,6 +241,10 @@ def test_leaving_offboard_hands_px4_the_vehicle(link):
 def test_attitude_and_rates_arrive_in_our_frames_and_the_stream_period_is_measured(link):
     ap, px4, clock = link
     assert ap.wait_readable(0.0) is False
+    px4.step(clock())
+    ap.update(clock())                                   # the first attitude already has its rates
+    assert np.allclose(ap.attitude.omega, attitude_from_px4([1, 0, 0, 0], [0.1, 0.2, 0.3])[1], atol=1e-6)
+    clock.sleep(px4.attitude_period_s)
     for _ in range(30):
         px4.step(clock())
         assert ap.wait_readable(0.05) is True
@@ -338,3 +342,20 @@ def test_px4_going_away_is_silence_not_an_error(link):
     clock.sleep(0.5)
     ap.update(clock())
     assert ap.last_heard == heard and ap.link_age(clock()) >= 0.5
+
+
+def test_no_attitude_counts_before_the_first_rates(link):
+    """PX4 without vehicle_angular_velocity and vehicle_odometry on the bridge: no attitude, so the loop
+    never starts (LINK_FAILED) instead of flying on NaN rates."""
+    ap, px4, clock = link
+    px4.writers["vehicle_attitude"].write(px4_msgs.VehicleAttitude(timestamp_sample=5, q=[1.0, 0.0, 0.0, 0.0]))
+    ap.update(clock())
+    assert ap.attitude is None and ap.ignored == 1
+
+
+def test_rates_fall_back_to_vehicle_odometry(link):
+    ap, px4, clock = link
+    px4.writers["vehicle_odometry"].write(px4_msgs.VehicleOdometry(angular_velocity=[0.4, 0.5, 0.6]))
+    px4.writers["vehicle_attitude"].write(px4_msgs.VehicleAttitude(timestamp_sample=5, q=[1.0, 0.0, 0.0, 0.0]))
+    ap.update(clock())
+    assert np.allclose(ap.attitude.omega, [0.4, -0.5, -0.6], atol=1e-6)

@@ -33,7 +33,8 @@ take (a 1.5 s timeout is missed by losing one heartbeat). A packet from another 
 or one the link rejected, never counts.
 
 The SITL vehicle (``runtime/sitl/autopilot.py``) accepts it as PX4 v1.13 with a
-pass-through mixer would.
+pass-through mixer would. For PX4 1.15 to 1.17, ``[autopilot] link = "px4-dds"`` flies through
+uXRCE-DDS instead (runtime/flight/px4_dds.py, docs/px4-dds.md).
 """
 from __future__ import annotations
 

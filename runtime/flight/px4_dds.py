@@ -6,7 +6,8 @@ Pixhawk's uXRCE-DDS client, with the px4_msgs types of runtime/link/px4_msgs.py:
 
 - in: VehicleAttitude (q, FRD -> NED) and the body rates, converted by frames.attitude_from_px4;
   the rates from VehicleAngularVelocity when PX4 publishes it (its default dds_topics.yaml has it
-  commented out), else from VehicleOdometry's angular_velocity (on by default);
+  commented out), else from VehicleOdometry's angular_velocity (on by default); no attitude
+  counts before the first rates;
   VehicleStatus (the mode and arming state; ``heartbeat_age`` is its age), VehicleCommandAck;
   ``link_age`` is the age of the newest sample of any of them.
 - out: OffboardControlMode (direct_actuator only) streamed at the loop's rate from the start,
@@ -57,6 +58,9 @@ STATUS_CONFIRM_S = 1.5
 REBOOT_BACKSTEP_US = 1_000_000
 #: ActuatorMotors carries 12 controls; the 8 beyond the four motors are NaN (disarmed)
 N_CONTROLS = 12
+#: the order update() takes the topics in: the rates before the attitude that pairs with them
+TAKE_ORDER = ("vehicle_status", "vehicle_command_ack", "vehicle_angular_velocity", "vehicle_odometry",
+              "vehicle_attitude", "timesync_status")
 
 
 class Px4Error(RuntimeError):
@@ -101,7 +105,7 @@ class Px4DdsAutopilot:
         w, r = dds.companion_writer_qos(), dds.companion_reader_qos()
         self.writers = {n: participant.writer(n, self.version, w) for n, t in dds.TOPICS.items() if t.direction == "in"}
         self.readers = {n: participant.reader(n, self.version, dds.companion_reader_qos(8) if n == "vehicle_command_ack" else r)
-                        for n, t in dds.TOPICS.items() if t.direction == "out"}
+                        for n in TAKE_ORDER}
         self._waitset = dds.readable_waitset(participant, self.readers["vehicle_attitude"])
         self._attitude: AttitudeSample | None = None
         self._attitude_us: int | None = None      # timestamp_sample of the newest attitude (us)
@@ -117,7 +121,8 @@ class Px4DdsAutopilot:
         self.offboard_lost: str | None = None        # why PX4 took control back, once engaged
         self._last_stream: float | None = None
         self._last_mocap_usec = None
-        self.ignored = 0                             # samples not used (non-finite, stale, not for us)
+        self.time_offset_us: int | None = None      # PX4's TimesyncStatus.estimated_offset (us)
+        self.ignored = 0                             # samples not used (non-finite, stale, not for us, no rates yet)
         self.written = {name: 0 for name in self.writers}
 
     # ------------------------------------------------------------------ the Autopilot protocol
@@ -303,8 +308,10 @@ class Px4DdsAutopilot:
         if last is not None and not (stamp > last or stamp < last - REBOOT_BACKSTEP_US):
             self.ignored += 1                       # reordered or repeated
             return
-        rates = self._rates_frd if self._rates_frd is not None else np.full(3, np.nan)
-        euler, omega = attitude_from_px4(q, rates)
+        if self._rates_frd is None:                 # an attitude without rates is no measurement
+            self.ignored += 1
+            return
+        euler, omega = attitude_from_px4(q, self._rates_frd)
         if last is not None and stamp > last:
             self._note_period(1e-6 * (stamp - last))
         self._attitude_us = stamp
