@@ -60,6 +60,7 @@ class ScriptedPx4:
         self.nav_state, self.arming_state = STATUS.NAVIGATION_STATE_POSCTL, STATUS.ARMING_STATE_DISARMED
         self.got = {n: [] for n in self.readers}         # (now, sample) of everything the companion wrote
         self.next_attitude, self.stamp_us = None, 1_000_000
+        self.mute = False                                # True: PX4's /fmu/out goes silent (a stall)
 
     def step(self, now):
         for name, r in self.readers.items():
@@ -86,6 +87,8 @@ class ScriptedPx4:
             target_component=cmd.source_component, from_external=True))
 
     def _publish(self, now):
+        if self.mute:
+            return
         cls = dds.message_type("vehicle_status", self.version)
         self.writers["vehicle_status"].write(cls(nav_state=self.nav_state, arming_state=self.arming_state))
         if self.next_attitude is None or now >= self.next_attitude:
@@ -283,20 +286,26 @@ def test_px4_servos_normalize_the_tilts_and_write_only_in_control(link):
     assert all(math.isnan(c) for c in control[4:]) and servos.poll_positions() is None
 
 
-def test_the_runner_falls_to_offboard_lost_and_stops_commanding(link):
-    ap, px4, clock = link
-    engage(ap, px4, clock)
+def fly_until_done(ap, px4, clock, at_150):
+    """The runner on the engaged link, 150 cycles, then at_150(px4), until the loop ends (2 s at most)."""
     cfg = load_fly_config(CONFIG)
     mocap, servos, rec = FakeMocap(), FakeServos(), Recorder()
     r = Runner(cfg, load(cfg[""]["mission"]), ap, mocap, servos, rec, log_event=rec.event)
     for k in range(300):
         if k == 150:
-            px4.nav_state = STATUS.NAVIGATION_STATE_AUTO_LOITER
+            at_150(px4)
         px4.step(clock())
         r.cycle(clock())
         if r.mode == "done":
             break
         clock.sleep(r.dt)
+    return r, servos, rec
+
+
+def test_the_runner_falls_to_offboard_lost_and_stops_commanding(link):
+    ap, px4, clock = link
+    engage(ap, px4, clock)
+    r, servos, rec = fly_until_done(ap, px4, clock, lambda p: setattr(p, "nav_state", STATUS.NAVIGATION_STATE_AUTO_LOITER))
     assert r.mode == "done" and r.failsafe == FAILSAFE["OFFBOARD_LOST"] and r.end_reason == "OFFBOARD_LOST"
     kinds = [info.get("cause") for kind, info in rec.events if kind == "failsafe"]
     assert kinds == ["OFFBOARD_LOST"]
@@ -359,3 +368,31 @@ def test_rates_fall_back_to_vehicle_odometry(link):
     px4.writers["vehicle_attitude"].write(px4_msgs.VehicleAttitude(timestamp_sample=5, q=[1.0, 0.0, 0.0, 0.0]))
     ap.update(clock())
     assert np.allclose(ap.attitude.omega, [0.4, -0.5, -0.6], atol=1e-6)
+
+
+def test_a_silent_px4_is_handed_the_vehicle_not_a_motor_stop(link):
+    """A DDS stall (PX4 heard no more): ATTITUDE_STALE ends the loop, and the link stops streaming
+    OffboardControlMode and writes nothing to the motors, so PX4's offboard-loss failsafe flies."""
+    ap, px4, clock = link
+    engage(ap, px4, clock)
+    r, servos, rec = fly_until_done(ap, px4, clock, lambda p: setattr(p, "mute", True))
+    assert r.mode == "done" and r.end_reason == "ATTITUDE_STALE" and ap.handed_over and not ap.streaming
+    px4.step(clock())                                                # what the last cycle wrote
+    n_ocm, flown = len(px4.got["offboard_control_mode"]), [s for _, s in px4.got["actuator_motors"]]
+    ap.update(clock())
+    ap.close()
+    px4.step(clock())
+    assert len(px4.got["offboard_control_mode"]) == n_ocm
+    assert [s for _, s in px4.got["actuator_motors"]] == flown and all(np.all(np.isfinite(s.control[:4])) for s in flown)
+    assert px4.commands()[-1].param1 == 1.0                          # no disarm either
+
+
+def test_a_landing_ends_with_nan_to_the_motors(link):
+    ap, px4, clock = link
+    engage(ap, px4, clock)
+    cfg = load_fly_config(CONFIG)
+    r = Runner(cfg, load(cfg[""]["mission"]), ap, FakeMocap(), FakeServos(), Recorder())
+    r.cycle(clock())
+    r._finish(clock(), "landed")
+    px4.step(clock())
+    assert all(math.isnan(c) for c in px4.got["actuator_motors"][-1][1].control)

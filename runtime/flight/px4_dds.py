@@ -28,8 +28,12 @@ external commands with an ack).
 
 Once engaged, VehicleStatus leaving offboard or disarming makes ``offboard_lost`` say why (the
 runner's OFFBOARD_LOST failsafe): from then on PX4 flies, and nothing more is written to its
-actuators, not even NaN. ``stop_motors`` (the runner's stop) and ``close`` send ActuatorMotors
-all NaN while the link is in control, and ``close`` disarms.
+actuators, not even NaN. ``stop_motors`` (the runner's stop) sends ActuatorMotors all NaN while
+the link is in control (a landing's end), or, with ``handover`` (the runner's HEARTBEAT_LOST,
+ATTITUDE_STALE: PX4 silent, the link perhaps broken one way only), hands the vehicle to PX4: no
+more OffboardControlMode nor actuator messages, so that PX4's own offboard-loss failsafe
+(COM_OF_LOSS_T, then COM_OBL_RC_ACT) flies it rather than a stop cutting the motors in the air.
+``close`` sends NaN and disarms while still in control.
 
 Timestamps sent to PX4 are microseconds of the companion's wall clock (the agent's clock, which
 the bridge's time synchronization maps to PX4's); received ones only enter as differences.
@@ -119,6 +123,7 @@ class Px4DdsAutopilot:
         self.streaming = False                       # OffboardControlMode on (engage turns it on)
         self.engaged = False                         # offboard and armed, by this link's handshake
         self.offboard_lost: str | None = None        # why PX4 took control back, once engaged
+        self.handed_over = False                     # the link gave the vehicle to PX4 (stop_motors)
         self._last_stream: float | None = None
         self._last_mocap_usec = None
         self.time_offset_us: int | None = None      # PX4's TimesyncStatus.estimated_offset (us)
@@ -134,7 +139,7 @@ class Px4DdsAutopilot:
     @property
     def in_control(self) -> bool:
         """Engaged and PX4 still in offboard and armed: the link's actuator messages act."""
-        return self.engaged and self.offboard_lost is None
+        return self.engaged and self.offboard_lost is None and not self.handed_over
 
     @property
     def armed(self) -> bool:
@@ -183,9 +188,14 @@ class Px4DdsAutopilot:
             self._motors([float(x) for x in n])
         return n
 
-    def stop_motors(self) -> None:
-        """ActuatorMotors all NaN (disarmed: stopped), while the link is in control (the runner's stop)."""
-        if self.in_control:
+    def stop_motors(self, handover: bool = False) -> None:
+        """The runner's stop, while the link is in control: ActuatorMotors all NaN (disarmed: stopped), or
+        with handover the vehicle to PX4: OffboardControlMode stops and nothing more is written."""
+        if not self.in_control:
+            return
+        if handover:
+            self.streaming, self.handed_over = False, True
+        else:
             self._motors([])
 
     def send_heartbeat(self) -> None:

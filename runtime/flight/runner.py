@@ -29,7 +29,7 @@ Failsafes, each logged as an event and a bit of ``failsafe``:
 | cause | trigger | action |
 |---|---|---|
 | MOCAP_STALE | newest position older than mocap.timeout_ms | blind: the position is held at the last sample (velocity 0), the reference holds it for BLIND_HOLD_S, then descends from it at land_rate (a blind landing); once MOCAP_FRESH_SAMPLES new samples in a row are fresh again, the held position is released and the vehicle lands on fresh data: the landing starts again from the measured position |
-| HEARTBEAT_LOST | no accepted packet from the autopilot (any message, not only HEARTBEAT) for autopilot.heartbeat_timeout_s | nothing can reach the motors: stop commanding, tilts to 0, done |
+| HEARTBEAT_LOST | no accepted packet from the autopilot (any message, not only HEARTBEAT) for autopilot.heartbeat_timeout_s | nothing can reach the motors: stop commanding, tilts to 0, done (the px4-dds link hands the vehicle to PX4 instead of stopping its motors: no more OffboardControlMode nor ActuatorMotors, so PX4's offboard-loss failsafe takes over after its COM_OF_LOSS_T) |
 | ATTITUDE_STALE | no ATTITUDE for autopilot.attitude_timeout_s | as HEARTBEAT_LOST |
 | OFFBOARD_LOST | the autopilot left offboard or disarmed after the link engaged it (``autopilot.offboard_lost``, the px4-dds link: VehicleStatus) | the autopilot flies now (PX4's own failsafe, on the motion capture the link forwards): stop commanding, sending nothing to its motors (not even a stop), tilts to 0, done |
 | SERVO_ERROR | an error bit of servos.error_mask, or a failed read in more than servos.max_comm_failures cycles in a row | land: the reference descends from the current position, tilts keep being commanded |
@@ -396,8 +396,9 @@ class Runner:
             self._finish(now, "landing unconfirmed")
 
     def _finish(self, now, reason):
-        """Stop the motors and the tilts, and end the flight (mode done) for ``reason``."""
-        self._stop_actuators()
+        """Stop the motors and the tilts, and end the flight (mode done) for ``reason``; after a
+        STOP_CAUSES failsafe an autopilot that can fly on its own is handed the vehicle instead."""
+        self._stop_actuators(handover=reason in STOP_CAUSES)
         self.end_reason = reason
         self._set_mode("done", now, reason=reason)
 
@@ -417,10 +418,10 @@ class Runner:
             self.landing_from = (now, self._position())
         self._set_mode("failsafe" if failsafe else "landing", now)
 
-    def _stop_actuators(self):
+    def _stop_actuators(self, handover=False):
         try:
-            if hasattr(self.autopilot, "stop_motors"):       # px4-dds: NaN (stopped), only while in control
-                self.autopilot.stop_motors()
+            if hasattr(self.autopilot, "stop_motors"):       # px4-dds: NaN (stopped) or hand over to PX4
+                self.autopilot.stop_motors(handover=handover)
             else:
                 self.autopilot.send_thrusts(np.zeros(4))
             self.servos.write_goals(np.zeros(4))
