@@ -40,7 +40,7 @@ for p in (ROOT, ROOT / "tests"):
     if str(p) not in sys.path:
         sys.path.insert(0, str(p))
 
-from tiltmrac.runtime.link.dds import DOMAIN_IDS, LOOPBACK_CONFIG  # noqa: E402
+from tiltmrac.runtime.link.dds_config import DOMAIN_IDS, LOOPBACK_CONFIG  # noqa: E402  (no cyclonedds import)
 
 os.environ["CYCLONEDDS_URI"] = LOOPBACK_CONFIG
 

@@ -296,3 +296,16 @@ def test_one_domain_per_process_must_keep_one_configuration(dds_domain):
             dds.Participant(dds_domain, "<CycloneDDS/>")
     finally:
         a.close()
+
+
+def test_the_suite_and_its_child_processes_discover_on_loopback_only():
+    import os
+    assert os.environ["CYCLONEDDS_URI"] == dds.LOOPBACK_CONFIG
+    child = subprocess.run([sys.executable, "-c", "import os; print(os.environ['CYCLONEDDS_URI'])"],
+                           capture_output=True, text=True, check=True)
+    assert child.stdout.strip() == dds.LOOPBACK_CONFIG
+    here = os.path.dirname(os.path.abspath(__file__))
+    before = subprocess.run([sys.executable, "-c", f"import sys; sys.path.insert(0, {here!r}); import conftest; "
+                             "print('cyclonedds' in sys.modules)"], capture_output=True, text=True, check=True)
+    assert before.stdout.strip() == "False"                # set before anything imports cyclonedds
+    assert 'multicast="false"' in dds.LOOPBACK_CONFIG and "<AllowMulticast>false</AllowMulticast>" in dds.LOOPBACK_CONFIG

@@ -396,3 +396,23 @@ def test_a_landing_ends_with_nan_to_the_motors(link):
     r._finish(clock(), "landed")
     px4.step(clock())
     assert all(math.isnan(c) for c in px4.got["actuator_motors"][-1][1].control)
+
+
+@pytest.mark.parametrize("period_s,synced", [(0.010, False), (1 / 150, True)])
+def test_the_loop_syncs_to_px4s_attitude_only_at_its_own_rate(dds_domain, period_s, synced):
+    """PX4's default 100 Hz cap: the 150 Hz loop runs on its timer with the newest sample; a stream
+    configured to the loop's rate starts the cycles (runner._synced, SYNC_RATE_TOLERANCE)."""
+    clock = FakeClock()
+    px4 = ScriptedPx4(dds_domain, "1.15", attitude_period_s=period_s)
+    ap = Px4DdsAutopilot(dds.Participant(dds_domain), "1.15", ThrustMap(10.0, 0.5), clock=clock)
+    try:
+        for _ in range(40):
+            px4.step(clock())
+            ap.update(clock())
+            clock.sleep(period_s)
+        cfg = load_fly_config(CONFIG)
+        r = Runner(cfg, load(cfg[""]["mission"]), ap, FakeMocap(), FakeServos(), Recorder())
+        assert ap.attitude_period_s == pytest.approx(period_s, abs=2e-6) and r._synced() is synced
+    finally:
+        ap.close()
+        px4.p.close()

@@ -36,6 +36,7 @@ import os
 from ..core.laws import LAWS
 from ..core.schema import InputError, Rule, apply_set, check_keys, dotted, parse_set, positive, read_toml, read_value
 from ..link.ax12 import ERROR_BITS as _AX12_ERROR_BITS
+from ..link.dds_config import DOMAIN_IDS
 from ..link.px4_msgs import VERSIONS as PX4_VERSIONS
 
 AUTOPILOT_LINKS = ("mavlink", "px4-dds")
@@ -58,7 +59,7 @@ RULES = {
     "": {"mission": Rule("str"), "law": Rule("str", choices=tuple(LAWS)), "duration_s": positive("s"),
          "out": Rule("str")},
     "autopilot": {"link": Rule("str", choices=AUTOPILOT_LINKS), "url": Rule("str"),
-                  "px4_version": Rule("str", choices=PX4_VERSIONS), "dds_domain": _ids(0, 232),
+                  "px4_version": Rule("str", choices=PX4_VERSIONS), "dds_domain": _ids(DOMAIN_IDS[0], DOMAIN_IDS[-1]),
                   "dds_config": Rule("str"), "system_id": _ids(1, 255), "component_id": _ids(0, 255),
                   "target_system": _ids(1, 255), "target_component": _ids(0, 255),
                   "heartbeat_timeout_s": positive("s"), "attitude_timeout_s": positive("s"),

@@ -36,17 +36,9 @@ from cyclonedds.sub import DataReader
 from cyclonedds.topic import Topic
 from cyclonedds.util import duration
 
+from .dds_config import DOMAIN_IDS, LOOPBACK_CONFIG  # noqa: F401  (re-exported)
 from .px4_msgs import MESSAGES, VERSIONS
 
-#: Cyclone DDS on loopback only: no multicast, unicast discovery of peers on 127.0.0.1
-LOOPBACK_CONFIG = (
-    '<CycloneDDS><Domain id="any"><General><Interfaces>'
-    '<NetworkInterface address="127.0.0.1" multicast="false"/></Interfaces>'
-    '<AllowMulticast>false</AllowMulticast></General><Discovery>'
-    '<ParticipantIndex>auto</ParticipantIndex><MaxAutoParticipantIndex>20</MaxAutoParticipantIndex>'
-    '<Peers><Peer address="127.0.0.1"/></Peers></Discovery></Domain></CycloneDDS>')
-
-DOMAIN_IDS = range(0, 233)      # DDS domain ids the RTPS port mapping allows (port base 7400, gain 250)
 DIRECTIONS = ("in", "out")      # in: PX4 reads (the companion writes); out: PX4 writes
 
 
