@@ -4,9 +4,15 @@ import math
 
 import numpy as np
 
-from tiltmrac.runtime.link.frames import (attitude_from_mavlink, attitude_from_px4, attitude_to_px4,
-                                            quaternion_from_euler, rotation_from_quaternion, rotation_zyx,
-                                            wrap_angle)
+from tiltmrac.runtime.link.frames import (
+    attitude_from_mavlink,
+    attitude_from_px4,
+    attitude_to_px4,
+    quaternion_from_euler,
+    rotation_from_quaternion,
+    rotation_zyx,
+    wrap_angle,
+)
 
 RNG = np.random.default_rng(20261217)
 

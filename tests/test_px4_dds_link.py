@@ -11,6 +11,7 @@ import math
 
 import numpy as np
 import pytest
+from test_runner import CONFIG, FakeMocap, FakeServos, Recorder
 
 from tiltmrac.runtime import cli
 from tiltmrac.runtime.core.exit_codes import ExitCode
@@ -23,8 +24,6 @@ from tiltmrac.runtime.flight.thrust_map import ThrustMap
 from tiltmrac.runtime.link import dds, px4_msgs
 from tiltmrac.runtime.link.frames import attitude_from_px4, quaternion_from_euler
 from tiltmrac.runtime.mission.scenario import load
-
-from test_runner import CONFIG, FakeMocap, FakeServos, Recorder
 
 pytestmark = pytest.mark.filterwarnings("ignore::tiltmrac.runtime.params.ParameterWarning")
 

@@ -55,7 +55,7 @@ def open_links(cfg: dict, on_reject: Callable[..., None],
     from .mocap import MocapReceiver
     from .thrust_map import ThrustMap
 
-    a, m, s, sec = cfg["autopilot"], cfg["mocap"], cfg["servos"], cfg["security"]
+    a, m, sec = cfg["autopilot"], cfg["mocap"], cfg["security"]
     key = load_signing_key(sec["signing_key"]) if sec["signing_key"] else None
     common = dict(source_system=a["system_id"], source_component=a["component_id"], signing_key=key,
                   require_signing=sec["require_signing"], allow_remote=sec["allow_remote"])

@@ -42,13 +42,18 @@ from __future__ import annotations
 
 import math
 import time
+from typing import TYPE_CHECKING, Callable
 
 import numpy as np
+from numpy.typing import ArrayLike
 
 from ..link import dds
 from ..link.frames import attitude_from_px4, ours_to_ned
 from ..link.px4_msgs import MAV_MODE_FLAG_CUSTOM_MODE_ENABLED, PX4_CUSTOM_MAIN_MODE_OFFBOARD
 from .autopilot import N_MOTORS, PERIOD_GAIN, AttitudeSample
+
+if TYPE_CHECKING:
+    from .mocap import MocapSample
 
 #: OffboardControlMode streams this long before the offboard request (s; PX4 wants > 2 Hz for ~1 s)
 OFFBOARD_PRESTREAM_S = 1.0
@@ -125,7 +130,7 @@ class Px4DdsAutopilot:
         self.offboard_lost: str | None = None        # why PX4 took control back, once engaged
         self.handed_over = False                     # the link gave the vehicle to PX4 (stop_motors)
         self._last_stream: float | None = None
-        self._last_mocap_usec = None
+        self._last_mocap_usec: int | None = None
         self.time_offset_us: int | None = None      # PX4's TimesyncStatus.estimated_offset (us)
         self.ignored = 0                             # samples not used (non-finite, stale, not for us, no rates yet)
         self.written = {name: 0 for name in self.writers}
@@ -175,7 +180,7 @@ class Px4DdsAutopilot:
         """Wait up to timeout_s (s) for a VehicleAttitude not yet taken (the loop's sync, runner.py)."""
         return self._waitset.wait(dds.seconds(max(timeout_s, 0.0))) > 0
 
-    def send_thrusts(self, T) -> np.ndarray:
+    def send_thrusts(self, T: ArrayLike) -> np.ndarray:
         """Thrusts T (4,) N -> ActuatorMotors control[0:4] (ThrustMap), NaN after; written only in control.
 
         Returns the normalized (4,) commands; a non-finite thrust raises ValueError before anything is sent.
@@ -202,7 +207,7 @@ class Px4DdsAutopilot:
         """Nothing to send: OffboardControlMode, streamed by update, is the companion's liveness to PX4."""
 
     # ------------------------------------------------------------------ mocap to PX4
-    def send_mocap(self, sample, now: float) -> None:
+    def send_mocap(self, sample: MocapSample | None, now: float) -> None:
         """Forward a MocapSample (ours, Z up; receive time on the clock of now) as VehicleOdometry (NED),
         once per sample: position, velocity (NaN when not measured), no attitude (q[0] NaN), variances NaN
         (PX4's EKF2_EVP_NOISE / EKF2_EVV_NOISE then apply)."""
@@ -217,7 +222,9 @@ class Px4DdsAutopilot:
                     velocity_frame=cls.VELOCITY_FRAME_NED, velocity=[float(x) for x in velocity])
 
     # ------------------------------------------------------------------ the handshake
-    def engage(self, timeout_s: float, *, ready=lambda now: True, pump=lambda now: None, sleep=time.sleep) -> None:
+    def engage(self, timeout_s: float, *, ready: Callable[[float], bool] = lambda now: True,
+               pump: Callable[[float], None] = lambda now: None,
+               sleep: Callable[[float], None] = time.sleep) -> None:
         """Stream OffboardControlMode, then request offboard and arm (module docstring).
 
         ready(now): the companion's own links are up (the request waits for it); pump(now): called
@@ -397,14 +404,14 @@ class Px4Servos:
         self.comm_failures: dict = {}
         self.written = 0
 
-    def normalized(self, alpha) -> np.ndarray:
+    def normalized(self, alpha: ArrayLike) -> np.ndarray:
         """Tilts alpha (4,) rad -> ActuatorServos controls (4,) in [-1, 1]; non-finite raises ValueError."""
         a = np.asarray(alpha, float)
         if a.shape != (self.N_SERVOS,) or not np.all(np.isfinite(a)):
             raise ValueError(f"write_goals needs {self.N_SERVOS} finite tilts, got {a!r}")
         return np.clip(self.direction * a / self.limit_rad, -1.0, 1.0)
 
-    def write_goals(self, alpha) -> np.ndarray:
+    def write_goals(self, alpha: ArrayLike) -> np.ndarray:
         """Command the tilts alpha (4,) rad; returns the normalized controls (4,)."""
         n = self.normalized(alpha)
         if self.autopilot.in_control:
@@ -413,7 +420,7 @@ class Px4Servos:
             self.written += 1
         return n
 
-    def poll_positions(self):
+    def poll_positions(self) -> None:
         """No feedback over this link (the runner then uses the commanded tilts)."""
         return None
 

@@ -27,6 +27,7 @@ flying a real vehicle gives their own Cyclone XML or a ``file://`` URI (``[autop
 from __future__ import annotations
 
 from dataclasses import dataclass
+from typing import Any
 
 from cyclonedds.core import InstanceState, Policy, Qos, ReadCondition, SampleState, ViewState, WaitSet
 from cyclonedds.domain import Domain, DomainParticipant
@@ -78,7 +79,7 @@ def check_version(px4_version: str) -> str:
     return px4_version
 
 
-def message_type(name: str, px4_version: str) -> type:
+def message_type(name: str, px4_version: str) -> Any:
     """The px4_msgs class carried by topic `name` (a key of TOPICS) in release px4_version."""
     return MESSAGES[check_version(px4_version)][TOPICS[name].message]
 
@@ -165,27 +166,34 @@ class Participant:
         self.config = LOOPBACK_CONFIG if dds_config is None else dds_config
         _acquire_domain(self.domain_id, self.config)
         try:
-            self.participant = DomainParticipant(self.domain_id)
+            self.participant: DomainParticipant | None = DomainParticipant(self.domain_id)
         except Exception:
             _release_domain(self.domain_id)
             raise
         self._topics: dict[tuple[str, str, str], Topic] = {}
 
+    @property
+    def live(self) -> DomainParticipant:
+        """The DomainParticipant; RuntimeError once closed (a closed participant makes no entities)."""
+        if self.participant is None:
+            raise RuntimeError(f"DDS participant on domain {self.domain_id} is closed")
+        return self.participant
+
     def topic(self, name: str, direction: str, px4_version: str) -> Topic:
         """The Topic of PX4 topic `name` at px4_version on this participant (made once, then reused)."""
         key = (name, direction, px4_version)
         if key not in self._topics:
-            self._topics[key] = Topic(self.participant, topic(name, direction, px4_version),
+            self._topics[key] = Topic(self.live, topic(name, direction, px4_version),
                                       message_type(name, px4_version))
         return self._topics[key]
 
     def writer(self, name: str, px4_version: str, qos: Qos) -> DataWriter:
         """A DataWriter with qos on PX4 topic `name` (its own direction) at px4_version."""
-        return DataWriter(self.participant, self.topic(name, TOPICS[name].direction, px4_version), qos)
+        return DataWriter(self.live, self.topic(name, TOPICS[name].direction, px4_version), qos)
 
     def reader(self, name: str, px4_version: str, qos: Qos) -> DataReader:
         """A DataReader with qos on PX4 topic `name` (its own direction) at px4_version."""
-        return DataReader(self.participant, self.topic(name, TOPICS[name].direction, px4_version), qos)
+        return DataReader(self.live, self.topic(name, TOPICS[name].direction, px4_version), qos)
 
     def close(self) -> None:
         """Delete the participant and its entities (idempotent); the domain goes with its last participant."""
@@ -205,7 +213,7 @@ def take(reader: DataReader, n: int = 64) -> list:
 
 def readable_waitset(participant: Participant, reader: DataReader) -> WaitSet:
     """A WaitSet that wakes when reader holds a sample not yet read (wait(timeout) > 0)."""
-    ws = WaitSet(participant.participant)
+    ws = WaitSet(participant.live)
     ws.attach(ReadCondition(reader, SampleState.NotRead | ViewState.Any | InstanceState.Any))
     return ws
 

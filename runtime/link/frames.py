@@ -89,14 +89,14 @@ def rotation_from_quaternion(qwxyz: ArrayLike) -> np.ndarray:
     ])
 
 
-def euler_zyx_from_rotation(R) -> np.ndarray:
+def euler_zyx_from_rotation(R: ArrayLike) -> np.ndarray:
     """[phi, theta, psi] (rad) of R = Rz(psi) Ry(theta) Rx(phi) (3x3), theta in [-pi/2, pi/2]."""
     R = np.asarray(R, float)
     theta = -math.asin(max(-1.0, min(1.0, R[2, 0])))
     return np.array([math.atan2(R[2, 1], R[2, 2]), theta, math.atan2(R[1, 0], R[0, 0])])
 
 
-def attitude_from_px4(q_frd_to_ned, omega_frd) -> tuple[np.ndarray, np.ndarray]:
+def attitude_from_px4(q_frd_to_ned: ArrayLike, omega_frd: ArrayLike) -> tuple[np.ndarray, np.ndarray]:
     """PX4's VehicleAttitude q ([w, x, y, z], FRD body -> NED) and VehicleAngularVelocity xyz (FRD, rad/s)
     -> (euler (3,) [phi, theta, psi] rad in (-pi, pi], omega (3,) rad/s) in ours, as attitude_from_mavlink.
 
@@ -106,7 +106,7 @@ def attitude_from_px4(q_frd_to_ned, omega_frd) -> tuple[np.ndarray, np.ndarray]:
     return wrap_angle(euler_zyx_from_rotation(R_ours)), ned_to_ours(omega_frd)
 
 
-def attitude_to_px4(euler, omega) -> tuple[np.ndarray, np.ndarray]:
+def attitude_to_px4(euler: ArrayLike, omega: ArrayLike) -> tuple[np.ndarray, np.ndarray]:
     """tiltmrac's (euler (3,) rad, omega (3,) rad/s) -> PX4's (q [w, x, y, z] FRD -> NED, omega FRD (3,) rad/s)."""
     roll, pitch, yaw, p, q, r = attitude_to_mavlink(euler, omega)
     return quaternion_from_euler(roll, pitch, yaw), np.array([p, q, r])

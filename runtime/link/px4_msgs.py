@@ -22,6 +22,7 @@ start); tests/test_dds_wire.py holds the golden bytes of each.
 
 import math
 from dataclasses import dataclass, field
+from typing import Any
 
 from cyclonedds.idl import IdlStruct
 from cyclonedds.idl import types as t
@@ -35,6 +36,10 @@ def _zeros(n: int):
 
 def _nans(n: int):
     return field(default_factory=lambda: [math.nan] * n)
+
+
+def _identity_quaternion():
+    return field(default_factory=lambda: [1.0, 0.0, 0.0, 0.0])
 
 
 def _type(name: str) -> str:
@@ -267,8 +272,8 @@ class VehicleAttitude(IdlStruct, typename=_type("VehicleAttitude")):
     MESSAGE_VERSION = 0
     timestamp: t.uint64 = 0
     timestamp_sample: t.uint64 = 0
-    q: t.array[t.float32, 4] = field(default_factory=lambda: [1.0, 0.0, 0.0, 0.0])
-    delta_q_reset: t.array[t.float32, 4] = field(default_factory=lambda: [1.0, 0.0, 0.0, 0.0])
+    q: t.array[t.float32, 4] = _identity_quaternion()
+    delta_q_reset: t.array[t.float32, 4] = _identity_quaternion()
     quat_reset_counter: t.uint8 = 0
 
 
@@ -340,7 +345,7 @@ _COMMON = {cls.__name__: cls for cls in (
     VehicleAttitude, VehicleAngularVelocity, VehicleOdometry, TimesyncStatus)}
 
 #: MESSAGES[px4_version][message name] -> the class of that message at that release
-MESSAGES: dict[str, dict[str, type]] = {
+MESSAGES: dict[str, dict[str, Any]] = {   # classes, with their .msg constants
     "1.15": {**_COMMON, "VehicleStatus": VehicleStatus},
     "1.16": {**_COMMON, "VehicleStatus": VehicleStatusV1},
     "1.17": {**_COMMON, "VehicleStatus": VehicleStatusV1},
