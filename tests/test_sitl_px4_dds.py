@@ -158,3 +158,181 @@ def test_disarm_stops_the_motors_and_events_name_the_transitions():
     names = [e["event"] for e in c.events]
     assert names == ["entered offboard", "armed", "disarmed"]
     assert c.events[0]["why"] == "DO_SET_MODE offboard accepted"
+
+
+# ---------------------------------------------------------------------- over loopback DDS
+import time  # noqa: E402
+
+from tiltmrac.runtime.link import dds  # noqa: E402
+from tiltmrac.runtime.link.px4_msgs import MESSAGES  # noqa: E402
+from tiltmrac.runtime.sitl.px4_dds import VirtualPx4, publish_interval_s  # noqa: E402
+
+PERIOD_S = 1.0 / 150.0                 # the SitlVehicle's control period
+EULER, OMEGA = [0.05, -0.02, 0.3], [0.1, 0.2, -0.3]
+
+
+class Companion:
+    """A scripted companion on the link's wire layer: its writers on /fmu/in, its readers on /fmu/out."""
+
+    IN = ("offboard_control_mode", "actuator_motors", "vehicle_command", "vehicle_visual_odometry")
+    OUT = ("vehicle_attitude", "vehicle_angular_velocity", "vehicle_odometry", "vehicle_status",
+           "vehicle_command_ack", "timesync_status")
+
+    def __init__(self, domain, version):
+        self.version, self.T = version, MESSAGES[version]
+        self.p = dds.Participant(domain)
+        self.w = {n: self.p.writer(n, version, dds.companion_writer_qos()) for n in self.IN}
+        self.r = {n: self.p.reader(n, version, dds.companion_reader_qos(16)) for n in self.OUT}
+        self.got = {n: [] for n in self.OUT}         # (monotonic s received, sample)
+
+    def poll(self):
+        for n, rd in self.r.items():
+            for s in rd.take(N=64):
+                self.got[n].append((time.monotonic(), s))
+
+    def stream(self, direct_actuator=True):
+        self.w["offboard_control_mode"].write(self.T["OffboardControlMode"](
+            timestamp=int(time.time() * 1e6), direct_actuator=direct_actuator))
+
+    def motors(self, n):
+        self.w["actuator_motors"].write(self.T["ActuatorMotors"](
+            timestamp=int(time.time() * 1e6), control=list(n) + [math.nan] * (12 - len(n))))
+
+    def command(self, **kw):
+        VCm = self.T["VehicleCommand"]
+        self.w["vehicle_command"].write(VCm(timestamp=int(time.time() * 1e6), target_system=1, target_component=1,
+                                            source_system=245, source_component=191, from_external=True,
+                                            **{k: v for k, v in kw.items() if k not in ("target_system",)}))
+
+    def acks(self):
+        return [(s.command, s.result) for _, s in self.got["vehicle_command_ack"]]
+
+    def status(self):
+        s = self.got["vehicle_status"][-1][1] if self.got["vehicle_status"] else None
+        return None if s is None else (s.arming_state, s.nav_state, s.failsafe)
+
+    def close(self):
+        self.p.close()
+
+
+@pytest.fixture
+def pair(dds_domain, request):
+    """(VirtualPx4, Companion) on this test's domain, for the release in request.param (default 1.15)."""
+    version = getattr(request, "param", "1.15")
+    vp, co = VirtualPx4(version, dds_domain), Companion(dds_domain, version)
+    yield vp, co
+    co.close()
+    vp.close()
+
+
+def run(vp, co, seconds, script=lambda k, t: None):
+    """Step the virtual PX4 at the SITL's 150 Hz for seconds of wall time; script(k, t) acts as the
+    companion each period (t: s since the start). Returns the last latest_controls."""
+    t0 = time.monotonic()
+    k, out = 0, None
+    while time.monotonic() - t0 < seconds:
+        now = time.monotonic()
+        out = vp.latest_controls(now)
+        vp.send_state(now, EULER, OMEGA)
+        script(k, now - t0)
+        co.poll()
+        k += 1
+        time.sleep(max(0.0, t0 + k * PERIOD_S - time.monotonic()))
+    return out
+
+
+def handshake(k, t, co, at=(0.3, 0.5), motors=(0.6, 0.6, 0.6, 0.6)):
+    """The companion's part: OffboardControlMode every period; offboard at at[0] s, arm at at[1] s,
+    ActuatorMotors after."""
+    co.stream()
+    if abs(t - at[0]) < PERIOD_S / 2 or (t > at[0] and not co.sent_mode):
+        if not getattr(co, "sent_mode", False):
+            co.command(command=VC.VEHICLE_CMD_DO_SET_MODE, param1=1.0, param2=float(PX4_CUSTOM_MAIN_MODE_OFFBOARD))
+            co.sent_mode = True
+    if t > at[1] and not getattr(co, "sent_arm", False):
+        co.command(command=VC.VEHICLE_CMD_COMPONENT_ARM_DISARM, param1=1.0)
+        co.sent_arm = True
+    if t > at[1]:
+        co.motors(motors)
+
+
+@pytest.mark.parametrize("pair", ["1.15", "1.16"], indirect=True)
+def test_attitude_at_pxs_cap_with_its_qos_type_and_topic_names(pair):
+    """At 150 Hz periods the vehicle publishes attitude, rates and odometry at PX4's 100 Hz cap, status at
+    2 Hz, timesync at 1 Hz, on the release's topic names (vehicle_status_v1 from 1.16) and type names,
+    with PX4's writer and reader QoS."""
+    vp, co = pair
+    co.sent_mode = True
+    run(vp, co, 0.5)                                         # discovery
+    for n in co.got:
+        co.got[n].clear()
+    run(vp, co, 2.0)
+    hz = {n: len(v) / 2.0 for n, v in co.got.items()}
+    for n in ("vehicle_attitude", "vehicle_angular_velocity", "vehicle_odometry"):
+        assert 85.0 <= hz[n] <= 1.0 / publish_interval_s(n, vp.version) + 1.0, hz
+    assert 3 <= len(co.got["vehicle_status"]) <= 6 and 1 <= len(co.got["timesync_status"]) <= 3, hz
+    a = co.got["vehicle_attitude"][-1][1]
+    assert type(a).__name__ == "VehicleAttitude" and np.linalg.norm(a.q) == pytest.approx(1.0, abs=1e-6)
+    assert vp.writers["vehicle_status"].topic.name == dds.topic("vehicle_status", "out", vp.version)
+    assert vp.writers["vehicle_status"].topic.typename == "px4_msgs::msg::dds_::VehicleStatus_"
+    for n, w in vp.writers.items():                              # best-effort, transient-local, keep-last
+        assert set(dds.px4_writer_qos()) <= set(w.get_qos()), n
+    for n, r in vp.readers.items():                              # best-effort, volatile, keep-last 2 x queue
+        assert set(dds.px4_reader_qos(n)) <= set(r.get_qos()), n
+
+
+def test_full_handshake_over_dds(pair):
+    """Stream, DO_SET_MODE offboard, arm: both ACCEPTED, VehicleStatus armed in offboard, the motors
+    run the companion's ActuatorMotors; an arm before the stream is TEMPORARILY_REJECTED."""
+    vp, co = pair
+    co.sent_mode = True
+    run(vp, co, 0.6, lambda k, t: t > 0.3 and not getattr(co, "early", False) and (
+        co.command(command=VC.VEHICLE_CMD_COMPONENT_ARM_DISARM, param1=1.0), setattr(co, "early", True)))
+    assert co.acks() == [(VC.VEHICLE_CMD_COMPONENT_ARM_DISARM, ACK.VEHICLE_CMD_RESULT_TEMPORARILY_REJECTED)]
+    co.sent_mode = False
+    out = run(vp, co, 1.2, lambda k, t: handshake(k, t, co))
+    assert co.acks()[1:] == [(VC.VEHICLE_CMD_DO_SET_MODE, ACK.VEHICLE_CMD_RESULT_ACCEPTED),
+                             (VC.VEHICLE_CMD_COMPONENT_ARM_DISARM, ACK.VEHICLE_CMD_RESULT_ACCEPTED)]
+    assert co.status() == (VS.ARMING_STATE_ARMED, VS.NAVIGATION_STATE_OFFBOARD, False)
+    assert np.allclose(out[0], 0.6) and out[1] == 0.0
+    assert [e["event"] for e in vp.events] == ["arming denied", "entered offboard", "armed"]
+
+
+def test_offboard_loss_over_dds(pair):
+    """The vehicle stops hearing OffboardControlMode: COM_OF_LOSS_T later VehicleStatus says DESCEND (no
+    visual odometry) in failsafe, the motors idle although ActuatorMotors keep coming."""
+    vp, co = pair
+    run(vp, co, 1.2, lambda k, t: handshake(k, t, co))
+    assert np.allclose(vp.latest_controls(time.monotonic())[0], 0.6)
+    t_loss = time.monotonic()
+    vp.stop_hearing("offboard_control_mode")
+    left = []
+
+    def script(k, t):
+        handshake(k, 2.0, co)
+        if not left and co.status() and co.status()[1] != VS.NAVIGATION_STATE_OFFBOARD:
+            left.append(time.monotonic() - t_loss)
+    out = run(vp, co, 1.6, script)
+    assert co.status() == (VS.ARMING_STATE_ARMED, VS.NAVIGATION_STATE_DESCEND, True)
+    assert left and COM_OF_LOSS_T_S - 0.05 <= left[0] <= COM_OF_LOSS_T_S + 0.3, left
+    assert np.all(out[0] == 0.0)
+    assert vp.dropped["offboard_control_mode_not_heard"] > 100 and vp.dropped["motors_not_offboard"] > 50
+    assert vp.events[-1]["event"] == "left offboard" and "COM_OF_LOSS_T" in vp.events[-1]["why"]
+
+
+def test_dds_stall_over_dds(pair):
+    """A 1.5 s stall: nothing published, what the companion writes is lost, offboard is lost after
+    COM_OF_LOSS_T; after the stall the companion's stream brings offboard back."""
+    vp, co = pair
+    run(vp, co, 1.2, lambda k, t: handshake(k, t, co))
+    vp.stall(time.monotonic(), 1.5)
+    n_att = len(co.got["vehicle_attitude"])
+    run(vp, co, 1.4, lambda k, t: handshake(k, 2.0, co))
+    assert len(co.got["vehicle_attitude"]) - n_att <= 2          # at most what was in flight
+    assert vp.commander.nav_state == VS.NAVIGATION_STATE_DESCEND and np.all(vp.latest_controls(time.monotonic())[0] == 0)
+    assert vp.dropped["dds_stalled"] > 100
+    run(vp, co, 0.6, lambda k, t: handshake(k, 2.0, co))
+    assert co.status() == (VS.ARMING_STATE_ARMED, VS.NAVIGATION_STATE_OFFBOARD, False)
+    assert np.allclose(vp.latest_controls(time.monotonic())[0], 0.6)
+    names = [e["event"] for e in vp.events]
+    assert names[-2:] == ["left offboard", "entered offboard"] and "regained" in vp.events[-1]["why"]
