@@ -7,7 +7,8 @@
     tiltmrac fly CONFIG [--set section.key=value ...] [--out DIR]
     tiltmrac campaign SCENARIO --n N --law LAW [--law LAW ...] --vary KEY=DIST [...] --seed S
                       [--scheduler local | tcp://HOST:PORT] [--workers W] --out DIR [--set ...]
-    tiltmrac sitl SCENARIO [--duration S] [--autopilot URL] [--mocap URL] [--servo-link PATH]
+    tiltmrac sitl SCENARIO [--duration S] [--autopilot URL | px4-dds] [--mocap URL] [--servo-link PATH]
+                  [--px4-version V] [--dds-domain N] [--com-of-loss-t S]
                   [--truth FILE] [--fault KIND@T[:ARG] ...] [--set ...]
 
 ``simulate`` flies one scenario (``runtime/sim/flight.py``) and writes DIR/log.parquet,
@@ -165,14 +166,21 @@ def _parser():
     v = sub.add_parser("sitl", help="the simulated vehicle behind the real protocols, in real time")
     v.add_argument("scenario", metavar="SCENARIO", help="scenario file (TOML)")
     v.add_argument("--duration", type=float, help="s of wall time (default: the scenario's duration_s)")
-    v.add_argument("--autopilot", default="udpout:127.0.0.1:14550", metavar="URL")
+    v.add_argument("--autopilot", default="udpout:127.0.0.1:14550", metavar="URL",
+                   help="the virtual autopilot's MAVLink URL, or px4-dds for a virtual PX4 on uXRCE-DDS")
     v.add_argument("--mocap", default="udpout:127.0.0.1:14551", metavar="URL")
     v.add_argument("--servo-link", default="/tmp/tiltmrac-servos", metavar="PATH",
                    help="symlink to the servos' pseudo-terminal")
     v.add_argument("--truth", metavar="FILE", help="write the plant's truth (NPZ) here at the end")
     v.add_argument("--signing-key", metavar="FILE", help="sign the virtual devices' MAVLink with this key")
+    v.add_argument("--px4-version", metavar="V", help="px4-dds: the PX4 release whose topics and types to speak "
+                                                       "(1.15, 1.16, 1.17; default: the link's)")
+    v.add_argument("--dds-domain", type=int, metavar="N", help="px4-dds: the DDS domain id (default: the link's)")
+    v.add_argument("--com-of-loss-t", type=float, metavar="S",
+                   help="px4-dds: PX4's COM_OF_LOSS_T, s without OffboardControlMode before offboard is lost (1.0)")
     v.add_argument("--fault", action="append", default=[], metavar="KIND@T[:ARG]",
-                   help="mocap-drop@T:S, servo-corrupt@T:N, servo-overload@T:ID, autopilot-close@T")
+                   help="mocap-drop@T:S, servo-corrupt@T:N, servo-overload@T:ID, autopilot-close@T; "
+                        "px4-dds: offboard-loss@T, dds-stall@T:S")
     _set_option(v, "override one scenario key (repeatable)")
     _force(v, "--truth FILE")
     v.set_defaults(run=_sitl)
@@ -306,15 +314,18 @@ def _fly(args):
 def _sitl(args):
     from .sitl import app
 
-    for text in args.fault:
-        try:
+    try:
+        for text in args.fault:
             app.parse_fault(text)
-        except ValueError as err:
-            raise CommandError(str(err)) from None
+        app.check_faults(args.fault, args.autopilot)
+        dds = {"px4_version": args.px4_version, "dds_domain": args.dds_domain, "com_of_loss_t": args.com_of_loss_t}
+        app.check_dds_options(args.autopilot, **dds)
+    except ValueError as err:
+        raise CommandError(str(err)) from None
     with _staged_truth(args.truth, args.force) as truth:
         summary = app.run(args.scenario, overrides=args.overrides, duration=args.duration,
                           autopilot_url=args.autopilot, mocap_url=args.mocap, servo_link=args.servo_link,
-                          truth=truth, faults=args.fault, signing_key=args.signing_key)
+                          truth=truth, faults=args.fault, signing_key=args.signing_key, **dds)
     return app.exit_code(summary)
 
 

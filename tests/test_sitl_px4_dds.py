@@ -163,6 +163,7 @@ def test_disarm_stops_the_motors_and_events_name_the_transitions():
 # ---------------------------------------------------------------------- over loopback DDS
 import time  # noqa: E402
 
+from cyclonedds.sub import InvalidSample  # noqa: E402
 from tiltmrac.runtime.link import dds  # noqa: E402
 from tiltmrac.runtime.link.px4_msgs import MESSAGES  # noqa: E402
 from tiltmrac.runtime.sitl.px4_dds import VirtualPx4, publish_interval_s  # noqa: E402
@@ -188,7 +189,8 @@ class Companion:
     def poll(self):
         for n, rd in self.r.items():
             for s in rd.take(N=64):
-                self.got[n].append((time.monotonic(), s))
+                if not isinstance(s, InvalidSample):             # the vehicle's writers going away
+                    self.got[n].append((time.monotonic(), s))
 
     def stream(self, direct_actuator=True):
         self.w["offboard_control_mode"].write(self.T["OffboardControlMode"](
@@ -336,3 +338,28 @@ def test_dds_stall_over_dds(pair):
     assert np.allclose(vp.latest_controls(time.monotonic())[0], 0.6)
     names = [e["event"] for e in vp.events]
     assert names[-2:] == ["left offboard", "entered offboard"] and "regained" in vp.events[-1]["why"]
+
+
+# ---------------------------------------------------------------------- the command line
+from tiltmrac.runtime.cli import main  # noqa: E402
+from tiltmrac.runtime.core.exit_codes import ExitCode  # noqa: E402
+
+
+@pytest.mark.parametrize("args, says", [
+    (["--autopilot", "px4-dds", "--px4-version", "2.0"], "--px4-version '2.0'"),
+    (["--autopilot", "px4-dds", "--dds-domain", "233"], "--dds-domain 233"),
+    (["--autopilot", "px4-dds", "--com-of-loss-t", "0"], "--com-of-loss-t 0.0"),
+    (["--autopilot", "px4-dds", "--com-of-loss-t", "nan"], "--com-of-loss-t nan"),
+    (["--autopilot", "px4-dds", "--fault", "dds-stall@1"], "dds-stall needs its duration"),
+    (["--autopilot", "px4-dds", "--fault", "dds-stall@1:-2"], "dds-stall needs its duration"),
+    (["--autopilot", "px4-dds", "--fault", "offboard-loss@1:3"], "offboard-loss takes no argument"),
+    (["--autopilot", "px4-dds", "--fault", "autopilot-close@1"], "a MAVLink fault"),
+    (["--fault", "offboard-loss@1"], "needs --autopilot px4-dds"),
+    (["--fault", "dds-stall@1:2"], "needs --autopilot px4-dds"),
+    (["--dds-domain", "3"], "--dds-domain: only with --autopilot px4-dds"),
+])
+def test_bad_px4_dds_arguments_are_one_line_and_bad_input(args, says, capsys, tmp_path):
+    code = main(["sitl", "scenarios/paper_cart.toml", "--servo-link", str(tmp_path / "s"), *args])
+    err = capsys.readouterr().err
+    assert code == ExitCode.BAD_INPUT and says in err and err.count("\n") == 1, err
+    assert not (tmp_path / "s").exists()                      # refused before anything opened

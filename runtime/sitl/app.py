@@ -1,7 +1,8 @@
 """``tiltmrac sitl SCENARIO``: the software-in-the-loop vehicle as its own process (docs/flying.md).
 
-Opens the virtual autopilot (MAVLink 2 over UDP to the companion's autopilot port), the
-virtual ground station (ODOMETRY to its motion-capture port) and four virtual AX-12A on a
+Opens the virtual autopilot (MAVLink 2 over UDP to the companion's autopilot port, or with
+``--autopilot px4-dds`` a virtual PX4 on the uXRCE-DDS topics: runtime/sitl/px4_dds.py,
+docs/sitl-px4-dds.md), the virtual ground station (ODOMETRY to its motion-capture port) and four virtual AX-12A on a
 pseudo-terminal (linked at --servo-link), prints the pty path, then runs the scenario's
 plant in real time (runtime/sitl/vehicle.py) for --duration seconds or until the vehicle
 touches the ground, and writes the plant's truth to --truth (NPZ).
@@ -19,7 +20,10 @@ Faults for tests and rehearsals (``--fault KIND@T[:ARG]``, repeatable; T in s si
 companion's first thrust command, when the plant starts moving):
 ``mocap-drop@T:S`` (no ODOMETRY for S seconds from T), ``servo-corrupt@T:N`` (garble the
 next N reply bytes of the servo bus), ``servo-overload@T:ID`` (servo ID reports the overload
-bit), ``autopilot-close@T`` (the virtual autopilot's socket closes).
+bit), ``autopilot-close@T`` (the virtual autopilot's socket closes; MAVLink only);
+with ``--autopilot px4-dds``: ``offboard-loss@T`` (the vehicle stops hearing OffboardControlMode,
+as if the companion's stream died: PX4's offboard-loss failsafe after COM_OF_LOSS_T) and
+``dds-stall@T:S`` (no DDS traffic either way for S seconds, a stalled agent or serial link).
 Nothing here imports sympy or casadi.
 """
 from __future__ import annotations
@@ -39,6 +43,12 @@ from ..mission.scenario import load as load_scenario
 
 DEFAULTS = dict(autopilot="udpout:127.0.0.1:14550", mocap="udpout:127.0.0.1:14551",
                 servo_link="/tmp/tiltmrac-servos")
+#: ``--autopilot`` value that selects the virtual PX4 on uXRCE-DDS instead of a MAVLink URL
+PX4_DDS = "px4-dds"
+#: the faults of each kind of autopilot (parse_fault's one list is their union, in this order)
+MAVLINK_FAULTS = ("autopilot-close",)
+DDS_FAULTS = ("offboard-loss", "dds-stall")
+FAULT_KINDS = ("mocap-drop", "servo-corrupt", "servo-overload") + MAVLINK_FAULTS + DDS_FAULTS
 #: The virtual devices' MAVLink identities (docs/flying.md) and whom they accept.
 AUTOPILOT_ID, GROUND_ID, COMPANION_ID = (1, 1), (255, 190), (245, 191)
 #: The ground's height (m, inertial z): the simulator's (tr_sim.c's check_failure, "ground").
@@ -50,16 +60,51 @@ AFTER_TOUCHDOWN_S = 2.0
 
 
 def parse_fault(text: str):
-    """'kind@t[:arg]' -> (kind, t s, arg str or None); raises ValueError naming the text."""
-    kinds = ("mocap-drop", "servo-corrupt", "servo-overload", "autopilot-close")
+    """'kind@t[:arg]' -> (kind, t s, arg str or None); raises ValueError naming the text.
+
+    dds-stall takes a positive duration (s); offboard-loss and autopilot-close take no argument.
+    """
     try:
         kind, rest = text.split("@", 1)
         t, _, arg = rest.partition(":")
-        if kind not in kinds:
+        if kind not in FAULT_KINDS or not math.isfinite(float(t)):
             raise ValueError
-        return kind, float(t), arg or None
     except ValueError:
-        raise ValueError(f"--fault {text!r}: expected KIND@T[:ARG] with KIND one of {kinds}") from None
+        raise ValueError(f"--fault {text!r}: expected KIND@T[:ARG] with KIND one of {FAULT_KINDS}") from None
+    if kind == "dds-stall":
+        try:
+            ok = math.isfinite(float(arg)) and float(arg) > 0
+        except ValueError:
+            ok = False
+        if not ok:
+            raise ValueError(f"--fault {text!r}: dds-stall needs its duration, dds-stall@T:S with S > 0 seconds")
+    if kind in ("offboard-loss", "autopilot-close") and arg:
+        raise ValueError(f"--fault {text!r}: {kind} takes no argument ({kind}@T)")
+    return kind, float(t), arg or None
+
+
+def check_faults(faults, autopilot: str) -> None:
+    """Raise ValueError naming the first fault that the chosen autopilot cannot have."""
+    dds = autopilot == PX4_DDS
+    for f in faults:
+        kind = (parse_fault(f) if isinstance(f, str) else f)[0]
+        if kind in DDS_FAULTS and not dds:
+            raise ValueError(f"--fault {kind}: needs --autopilot {PX4_DDS} (the autopilot is {autopilot!r})")
+        if kind in MAVLINK_FAULTS and dds:
+            raise ValueError(f"--fault {kind}: a MAVLink fault; with --autopilot {PX4_DDS} use offboard-loss or dds-stall")
+
+
+def check_dds_options(autopilot: str, px4_version=None, dds_domain=None, com_of_loss_t=None) -> None:
+    """Raise ValueError (one line) for a px4-dds option that is wrong, or given without px4-dds."""
+    given = [n for n, v in (("--px4-version", px4_version), ("--dds-domain", dds_domain),
+                            ("--com-of-loss-t", com_of_loss_t)) if v is not None]
+    if autopilot != PX4_DDS:
+        if given:
+            raise ValueError(f"{given[0]}: only with --autopilot {PX4_DDS} (the autopilot is {autopilot!r})")
+        return
+    from .px4_dds import check_options
+
+    check_options(px4_version, dds_domain, com_of_loss_t)
 
 
 class Faults:
@@ -84,6 +129,10 @@ class Faults:
             elif kind == "autopilot-close":
                 self.vehicle.autopilot = _ClosedAutopilot(self.vehicle.autopilot, time.monotonic())
                 self.autopilot.link.close()
+            elif kind == "offboard-loss":
+                self.autopilot.stop_hearing("offboard_control_mode")
+            elif kind == "dds-stall":
+                self.autopilot.stall(time.monotonic(), float(arg))
 
     def mission_time(self) -> float:
         """s since the companion's first command (faults are scheduled on it); -1 before."""
@@ -122,45 +171,69 @@ class _GatedGround:
 
 def run(scenario_path, *, overrides=(), duration=None, autopilot_url=DEFAULTS["autopilot"],
         mocap_url=DEFAULTS["mocap"], servo_link=DEFAULTS["servo_link"], truth=None, faults=(),
-        signing_key=None, print_fn=print) -> dict:
-    """Run the SITL vehicle; returns a summary (periods, failure, faults applied)."""
+        signing_key=None, px4_version=None, dds_domain=None, com_of_loss_t=None, print_fn=print) -> dict:
+    """Run the SITL vehicle; returns a summary (periods, failure, faults applied).
+
+    autopilot_url: a MAVLink URL, or PX4_DDS for the virtual PX4 on uXRCE-DDS (px4_version, dds_domain
+    and com_of_loss_t apply to it; None: the link's defaults, runtime/sitl/px4_dds.py).
+    """
     from ..link.mavlink_link import load_signing_key, open_link
-    from .autopilot import VirtualAutopilot
     from .mocap import VirtualGroundStation
     from .servos import VirtualServoBus
     from .vehicle import SitlVehicle
 
+    plan_faults = [parse_fault(f) if isinstance(f, str) else f for f in faults]
+    check_faults(plan_faults, autopilot_url)
     with warnings.catch_warnings():
         warnings.simplefilter("ignore", _params.ParameterWarning)
         scenario = load_scenario(scenario_path, overrides)
         g = scenario.controller_params()["g"]                 # m/s^2, for the touchdown speed
     key = load_signing_key(signing_key) if signing_key else None
-    ap_link = open_link(autopilot_url, source_system=AUTOPILOT_ID[0], source_component=AUTOPILOT_ID[1],
-                        allowed=[COMPANION_ID], signing_key=key)
-    gs_link = open_link(mocap_url, source_system=GROUND_ID[0], source_component=GROUND_ID[1],
-                        allowed=[COMPANION_ID], signing_key=key)
-    servos = VirtualServoBus().start(link=servo_link)
-    autopilot, ground = VirtualAutopilot(ap_link), VirtualGroundStation(gs_link)
-    print_fn(f"sitl: servos on {servos.port}" + (f" (linked at {servo_link})" if servo_link else ""), flush=True)
+    autopilot, ap_close, ap_line = _open_autopilot(autopilot_url, key, open_link, px4_version, dds_domain,
+                                                   com_of_loss_t)
+    closers = [ap_close]
     try:
+        gs_link = open_link(mocap_url, source_system=GROUND_ID[0], source_component=GROUND_ID[1],
+                            allowed=[COMPANION_ID], signing_key=key)
+        closers.append(gs_link.close)
+        servos = VirtualServoBus().start(link=servo_link)
+        closers.insert(0, servos.stop)
+        ground = VirtualGroundStation(gs_link)
+        print_fn(f"sitl: servos on {servos.port}" + (f" (linked at {servo_link})" if servo_link else ""), flush=True)
+        if ap_line:
+            print_fn(ap_line, flush=True)
         vehicle = SitlVehicle(scenario, autopilot, ground, servos)
-        plan = Faults([parse_fault(f) if isinstance(f, str) else f for f in faults], vehicle, autopilot,
-                      ground, servos)
+        plan = Faults(plan_faults, vehicle, autopilot, ground, servos)
         vehicle.ground = _GatedGround(ground, plan, vehicle)
         periods, verdict = _loop(vehicle, plan, scenario.duration_s if duration is None else duration, g)
         summary = {"periods": periods, **verdict, "faults": plan.log, "t_end": vehicle.t,
                    "timing": vehicle.timing}
+        if autopilot_url == PX4_DDS:
+            summary["px4"] = autopilot.summary()
         if truth:
             np.savez(truth, **vehicle.truth_arrays())
         print_fn("sitl: " + json.dumps(summary), flush=True)
         return summary
     finally:
-        servos.stop()
-        for link in (ap_link, gs_link):
+        for close in closers:
             try:
-                link.close()
+                close()
             except Exception:
                 pass
+
+
+def _open_autopilot(url, key, open_link, px4_version, dds_domain, com_of_loss_t):
+    """(the virtual autopilot, its close(), a line that says where it is or None) for a MAVLink URL or PX4_DDS."""
+    if url != PX4_DDS:
+        from .autopilot import VirtualAutopilot
+
+        link = open_link(url, source_system=AUTOPILOT_ID[0], source_component=AUTOPILOT_ID[1],
+                         allowed=[COMPANION_ID], signing_key=key)
+        return VirtualAutopilot(link), link.close, None
+    from .px4_dds import VirtualPx4
+
+    px4 = VirtualPx4.open(px4_version=px4_version, domain=dds_domain, com_of_loss_t=com_of_loss_t)
+    return px4, px4.close, f"sitl: autopilot {px4.describe()}"
 
 
 def _loop(vehicle, plan, duration, g):

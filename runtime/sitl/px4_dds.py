@@ -30,6 +30,7 @@ import math
 import time
 
 import numpy as np
+from cyclonedds.sub import InvalidSample
 
 from ..link import dds
 from ..link.frames import attitude_to_mavlink, quaternion_from_euler
@@ -239,7 +240,7 @@ class VirtualPx4:
         """Take every reader's samples and hand them to the commander (or drop them while stalled)."""
         for topic, reader in self.readers.items():
             for sample in reader.take(N=64):
-                if not getattr(sample, "sample_info", None) or sample.sample_info.valid_data:
+                if not isinstance(sample, InvalidSample):       # a writer's dispose or unregister: no data
                     self._on_sample(t, topic, sample)
 
     def _on_sample(self, t, topic, s) -> None:

@@ -1,0 +1,109 @@
+"""``tiltmrac sitl --autopilot px4-dds`` as its own process, with a scripted companion over loopback DDS.
+
+The companion (test_sitl_px4_dds.Companion: the link's px4_msgs types, topic names and QoS) streams
+OffboardControlMode, switches to offboard, arms and holds the hover thrust open loop; without a
+controller the vehicle stays up for about a second, so these runs use a short COM_OF_LOSS_T
+(--com-of-loss-t 0.3) to see the faults end in PX4's failsafe while it still flies.
+"""
+import json
+import math
+import socket
+import subprocess
+import sys
+import time
+
+import numpy as np
+import pytest
+
+from test_sitl_px4_dds import PERIOD_S, Companion
+from tiltmrac.runtime.core.exit_codes import ExitCode
+from tiltmrac.runtime.link.px4_msgs import PX4_CUSTOM_MAIN_MODE_OFFBOARD, VehicleCommand as VC, VehicleStatus as VS
+
+SCENARIO = "scenarios/paper_cart.toml"
+#: the hover command of the scenario: T_max n^2 = the weight's share, 5 N of 10 N per motor
+N_HOVER = math.sqrt(0.5)
+LOSS_T = 0.3
+
+
+def free_port():
+    with socket.socket(socket.AF_INET, socket.SOCK_DGRAM) as s:
+        s.bind(("127.0.0.1", 0))
+        return s.getsockname()[1]
+
+
+def fly_sitl(tmp_path, domain, faults, duration=3.0):
+    """Run sitl with the faults while the scripted companion flies; (summary, exit code, truth, companion's log)."""
+    mocap = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)           # the mocap's port, never read
+    mocap.bind(("127.0.0.1", 0))
+    truth = tmp_path / "truth.npz"
+    cmd = [sys.executable, "-m", "tiltmrac.runtime.cli", "sitl", SCENARIO, "--duration", str(duration),
+           "--autopilot", "px4-dds", "--dds-domain", str(domain), "--com-of-loss-t", str(LOSS_T),
+           "--mocap", f"udpout:127.0.0.1:{mocap.getsockname()[1]}", "--servo-link", str(tmp_path / "servos"),
+           "--truth", str(truth)]
+    for f in faults:
+        cmd += ["--fault", f]
+    proc = subprocess.Popen(cmd, stdin=subprocess.DEVNULL, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    co = Companion(domain, "1.15")
+    try:
+        assert "servos on" in proc.stdout.readline()
+        assert "PX4 1.15 on uXRCE-DDS" in proc.stdout.readline()
+        t0, sent = time.monotonic(), set()
+        while proc.poll() is None and time.monotonic() - t0 < duration + 20:
+            t = time.monotonic() - t0
+            co.stream()
+            co.poll()
+            if t > 0.8 and "mode" not in sent:
+                co.command(command=VC.VEHICLE_CMD_DO_SET_MODE, param1=1.0, param2=float(PX4_CUSTOM_MAIN_MODE_OFFBOARD))
+                sent.add("mode")
+            if t > 1.0 and "arm" not in sent:
+                co.command(command=VC.VEHICLE_CMD_COMPONENT_ARM_DISARM, param1=1.0)
+                sent.add("arm")
+            if t > 1.1:
+                co.motors([N_HOVER] * 4)
+            time.sleep(PERIOD_S)
+        out, err = proc.communicate(timeout=20)
+    finally:
+        if proc.poll() is None:
+            proc.kill()
+            proc.communicate()
+        co.close()
+        mocap.close()
+    lines = [json.loads(x[6:]) for x in out.splitlines() if x.startswith("sitl: {")]
+    assert lines, err[-2000:]
+    return lines[-1], proc.returncode, dict(np.load(truth)), co
+
+
+def _events(summary, name):
+    return [e for e in summary["px4"]["events"] if e["event"] == name]
+
+
+def test_offboard_loss_fault_ends_in_pxs_failsafe_with_the_motors_idle(tmp_path, dds_domain):
+    """offboard-loss@0.2: COM_OF_LOSS_T later PX4 leaves offboard for Descend (no visual odometry), says so
+    in VehicleStatus, and the motors run down although the companion keeps sending the hover thrust."""
+    summary, code, truth, co = fly_sitl(tmp_path, dds_domain, ["offboard-loss@0.2"])
+    left = _events(summary, "left offboard")
+    assert len(left) == 1 and "COM_OF_LOSS_T" in left[0]["why"] and left[0]["nav_state"] == "DESCEND"
+    assert 0.2 + LOSS_T - 0.05 <= left[0]["t_mission"] <= 0.2 + LOSS_T + 0.1, left
+    assert (VS.ARMING_STATE_ARMED, VS.NAVIGATION_STATE_DESCEND, True) in \
+        [(s.arming_state, s.nav_state, s.failsafe) for _, s in co.got["vehicle_status"]]
+    t, T = truth["t"], truth["T"]
+    assert np.all(T[t < 0.45] > 4.5)                               # the hover thrust until the loss
+    assert np.all(T[t > left[0]["t_mission"] + 0.3] < 0.5)         # idle after it (the motors' lag)
+    assert summary["px4"]["dropped"]["offboard_control_mode_not_heard"] > 0
+    assert summary["outcome"] == "crashed" and code == ExitCode.CRASHED   # a vehicle whose motors idle falls
+
+
+def test_dds_stall_fault_loses_offboard_and_regains_it(tmp_path, dds_domain):
+    """dds-stall@0.2:0.5: no attitude reaches the companion for the stall, PX4 loses offboard COM_OF_LOSS_T
+    after the last stream it heard, and the companion's stream brings offboard (and the thrust) back."""
+    summary, code, truth, co = fly_sitl(tmp_path, dds_domain, ["dds-stall@0.2:0.5"])
+    left, back = _events(summary, "left offboard"), _events(summary, "entered offboard")[1:]
+    assert len(left) == 1 and len(back) == 1 and "regained" in back[0]["why"]
+    assert 0.2 + LOSS_T - 0.05 <= left[0]["t_mission"] <= 0.2 + LOSS_T + 0.1
+    assert 0.7 - 0.05 <= back[0]["t_mission"] <= 0.7 + 0.1
+    rx = np.array([t for t, _ in co.got["vehicle_attitude"]])
+    assert np.diff(rx).max() >= 0.45                               # the stall, seen by the companion
+    assert summary["px4"]["dropped"]["dds_stalled"] > 30
+    t, T = truth["t"], truth["T"]
+    assert T[(t > left[0]["t_mission"] + 0.1) & (t < back[0]["t_mission"])].min() < 4.0    # running down
+    assert T[(t > back[0]["t_mission"] + 0.3) & (t < back[0]["t_mission"] + 0.4)].min() > 4.5   # back up
