@@ -247,10 +247,9 @@ def handshake(k, t, co, at=(0.3, 0.5), motors=(0.6, 0.6, 0.6, 0.6)):
     """The companion's part: OffboardControlMode every period; offboard at at[0] s, arm at at[1] s,
     ActuatorMotors after."""
     co.stream()
-    if abs(t - at[0]) < PERIOD_S / 2 or (t > at[0] and not co.sent_mode):
-        if not getattr(co, "sent_mode", False):
-            co.command(command=VC.VEHICLE_CMD_DO_SET_MODE, param1=1.0, param2=float(PX4_CUSTOM_MAIN_MODE_OFFBOARD))
-            co.sent_mode = True
+    if t > at[0] and not getattr(co, "sent_mode", False):
+        co.command(command=VC.VEHICLE_CMD_DO_SET_MODE, param1=1.0, param2=float(PX4_CUSTOM_MAIN_MODE_OFFBOARD))
+        co.sent_mode = True
     if t > at[1] and not getattr(co, "sent_arm", False):
         co.command(command=VC.VEHICLE_CMD_COMPONENT_ARM_DISARM, param1=1.0)
         co.sent_arm = True
@@ -363,3 +362,17 @@ def test_bad_px4_dds_arguments_are_one_line_and_bad_input(args, says, capsys, tm
     err = capsys.readouterr().err
     assert code == ExitCode.BAD_INPUT and says in err and err.count("\n") == 1, err
     assert not (tmp_path / "s").exists()                      # refused before anything opened
+
+
+def test_attitude_and_rates_arrive_as_the_links_frames_read_them(pair):
+    """What the vehicle publishes, read back with the link's conversion (frames.attitude_from_px4),
+    is the euler and omega the vehicle was given: VehicleAttitude, VehicleAngularVelocity and
+    VehicleOdometry's q and rates alike."""
+    from tiltmrac.runtime.link.frames import attitude_from_px4
+    vp, co = pair
+    run(vp, co, 0.5)
+    a, w, o = (co.got[n][-1][1] for n in ("vehicle_attitude", "vehicle_angular_velocity", "vehicle_odometry"))
+    for q, rates in ((a.q, w.xyz), (o.q, o.angular_velocity)):
+        euler, omega = attitude_from_px4(np.asarray(q, float), np.asarray(rates, float))
+        assert np.allclose(euler, EULER, atol=1e-6) and np.allclose(omega, OMEGA, atol=1e-6)
+    assert all(math.isnan(x) for x in o.position)                  # no visual odometry: no position estimate

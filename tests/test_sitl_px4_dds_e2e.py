@@ -18,6 +18,7 @@ import pytest
 from test_sitl_px4_dds import PERIOD_S, Companion
 from tiltmrac.runtime.core.exit_codes import ExitCode
 from tiltmrac.runtime.link.px4_msgs import PX4_CUSTOM_MAIN_MODE_OFFBOARD, VehicleCommand as VC, VehicleStatus as VS
+from tiltmrac.runtime.sitl.px4_dds import DEFAULT_PX4_VERSION
 
 SCENARIO = "scenarios/paper_cart.toml"
 #: the hover command of the scenario: T_max n^2 = the weight's share, 5 N of 10 N per motor
@@ -43,10 +44,10 @@ def fly_sitl(tmp_path, domain, faults, duration=3.0):
     for f in faults:
         cmd += ["--fault", f]
     proc = subprocess.Popen(cmd, stdin=subprocess.DEVNULL, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
-    co = Companion(domain, "1.15")
+    co = Companion(domain, DEFAULT_PX4_VERSION)
     try:
         assert "servos on" in proc.stdout.readline()
-        assert "PX4 1.15 on uXRCE-DDS" in proc.stdout.readline()
+        assert f"PX4 {DEFAULT_PX4_VERSION} on uXRCE-DDS" in proc.stdout.readline()
         t0, sent = time.monotonic(), set()
         while proc.poll() is None and time.monotonic() - t0 < duration + 20:
             t = time.monotonic() - t0
@@ -107,3 +108,56 @@ def test_dds_stall_fault_loses_offboard_and_regains_it(tmp_path, dds_domain):
     t, T = truth["t"], truth["T"]
     assert T[(t > left[0]["t_mission"] + 0.1) & (t < back[0]["t_mission"])].min() < 4.0    # running down
     assert T[(t > back[0]["t_mission"] + 0.3) & (t < back[0]["t_mission"] + 0.4)].min() > 4.5   # back up
+
+
+# ---------------------------------------------------------------------- with tiltmrac fly over px4-dds
+def fly_over_dds(tmp_path, domain, mission_s, faults=()):
+    """sitl --autopilot px4-dds and fly with [autopilot] link = "px4-dds" on loopback; (sitl summary,
+    sitl's exit code, fly's exit code, fly's last stdout line)."""
+    mocap = free_port()
+    sitl = subprocess.Popen(
+        [sys.executable, "-m", "tiltmrac.runtime.cli", "sitl", SCENARIO, "--duration", str(mission_s + 15),
+         "--autopilot", "px4-dds", "--px4-version", DEFAULT_PX4_VERSION, "--dds-domain", str(domain),
+         "--mocap", f"udpout:127.0.0.1:{mocap}", "--servo-link", str(tmp_path / "servos"),
+         *[a for f in faults for a in ("--fault", f)]],
+        stdin=subprocess.DEVNULL, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    try:
+        assert "servos on" in sitl.stdout.readline()
+        fly = subprocess.run(
+            [sys.executable, "-m", "tiltmrac.runtime.cli", "fly", "configs/fly_sitl.toml", "--out", str(tmp_path / "run"),
+             "--set", 'autopilot.link="px4-dds"', "--set", f'autopilot.px4_version="{DEFAULT_PX4_VERSION}"',
+             "--set", f"autopilot.dds_domain={domain}", "--set", f'mocap.url="udpin:127.0.0.1:{mocap}"',
+             "--set", f'servos.port="{tmp_path / "servos"}"', "--set", f"duration_s={mission_s}"],
+            stdin=subprocess.DEVNULL, capture_output=True, text=True, timeout=mission_s + 60)
+        out, err = sitl.communicate(timeout=mission_s + 30)
+    finally:
+        if sitl.poll() is None:
+            sitl.kill()
+            sitl.communicate()
+    lines = [json.loads(x[6:]) for x in out.splitlines() if x.startswith("sitl: {")]
+    assert lines, err[-2000:]
+    return lines[-1], sitl.returncode, fly.returncode, (fly.stdout.strip().splitlines() or [""])[-1] + fly.stderr[-1500:]
+
+
+def test_fly_over_px4_dds_flies_an_8_s_mission_and_lands(tmp_path, dds_domain):
+    """The handshake, 8 s of the README mission over DDS, the landing, the disarm and NaN at the end."""
+    summary, sitl_code, fly_code, fly_says = fly_over_dds(tmp_path, dds_domain, 8.0)
+    assert fly_code == ExitCode.OK and "mission completed and landed" in fly_says, fly_says
+    assert sitl_code == ExitCode.OK and summary["outcome"] == "landed", summary
+    px4 = summary["px4"]
+    assert [e["event"] for e in px4["events"]] == ["entered offboard", "armed", "disarmed"], px4["events"]
+    assert px4["events"][-1]["forced"] is False and not px4["armed"]          # a disarm PX4 allows: on the ground
+    assert px4["received"]["actuator_motors"] > 8.0 * 140 and px4["visual_odometry"] > 8.0 * 100
+    assert px4["received"]["actuator_motors_all_nan"] >= 1                     # fly's stop: disarmed motors
+    assert px4["dropped"].get("motors_not_offboard", 0) == 0
+
+
+def test_fly_over_px4_dds_offboard_loss_ends_in_pxs_land_failsafe(tmp_path, dds_domain):
+    """offboard-loss@3: COM_OF_LOSS_T later PX4 leaves offboard for Land (fly forwards the mocap as visual
+    odometry, so PX4 has a local position); the SITL's motors idle and the vehicle falls; fly sees it."""
+    summary, sitl_code, fly_code, fly_says = fly_over_dds(tmp_path, dds_domain, 8.0, ["offboard-loss@3"])
+    left = [e for e in summary["px4"]["events"] if e["event"] == "left offboard"]
+    assert len(left) == 1 and left[0]["nav_state"] == "AUTO_LAND" and "COM_OF_LOSS_T" in left[0]["why"]
+    assert 3.0 + 0.9 <= left[0]["t_mission"] <= 3.0 + 1.2, left
+    assert "OFFBOARD_LOST" in fly_says and fly_code != ExitCode.OK, fly_says
+    assert summary["outcome"] == "crashed" and sitl_code == ExitCode.CRASHED

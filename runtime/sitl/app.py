@@ -203,6 +203,8 @@ def run(scenario_path, *, overrides=(), duration=None, autopilot_url=DEFAULTS["a
         if ap_line:
             print_fn(ap_line, flush=True)
         vehicle = SitlVehicle(scenario, autopilot, ground, servos)
+        if autopilot_url == PX4_DDS:              # PX4's land detector: on the stand, or at rest after touchdown
+            autopilot.land_detector = lambda: not vehicle.started or vehicle.resting is not None
         plan = Faults(plan_faults, vehicle, autopilot, ground, servos)
         vehicle.ground = _GatedGround(ground, plan, vehicle)
         periods, verdict = _loop(vehicle, plan, scenario.duration_s if duration is None else duration, g)

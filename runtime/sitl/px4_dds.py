@@ -33,14 +33,14 @@ import numpy as np
 from cyclonedds.sub import InvalidSample
 
 from ..link import dds
-from ..link.frames import attitude_to_mavlink, quaternion_from_euler
+from ..link.frames import attitude_to_px4
 from ..link.px4_msgs import MESSAGES, VERSIONS
 from .px4_commander import COM_OF_LOSS_T_S, Commander, N_MOTORS
 
 #: PX4's UXRCE_DDS_DOM_ID default: the DDS domain the client's agent joins
 DEFAULT_DOMAIN = 0
-#: the release the SITL speaks unless told (--px4-version)
-DEFAULT_PX4_VERSION = VERSIONS[0]
+#: the release the SITL speaks unless told (--px4-version): the newest, as configs/fly_sitl.toml
+DEFAULT_PX4_VERSION = VERSIONS[-1]
 #: s between two samples of an /fmu/out topic at most, where a release sets ``rate_limit`` in
 #: dds_topics.yaml (PX4-Autopilot PR #24765; 1.15 and 1.16 have none: every topic at
 #: dds.PX4_DEFAULT_OUT_PERIOD_S). 1.17: vehicle_status 5 Hz, timesync_status 10 Hz.
@@ -90,6 +90,7 @@ class VirtualPx4:
         self.servos = None                       # ActuatorServos' newest control (8,)
         self.stalled_until = -math.inf           # hrt s: no DDS traffic either way before it
         self.deaf_to = set()                     # topics the vehicle no longer hears (offboard-loss)
+        self.land_detector = lambda: True        # () -> whether the vehicle is on the ground (set by sitl)
 
     @classmethod
     def open(cls, px4_version=None, domain=None, com_of_loss_t=None, **kw) -> "VirtualPx4":
@@ -143,6 +144,7 @@ class VirtualPx4:
         before PX4 first passed the companion's ActuatorMotors on. PX4 drives its outputs every cycle,
         so the output is never stale: COM_OF_LOSS_T is the timeout, and the failsafe idles the motors."""
         t = self.hrt(now)
+        self.commander.set_landed(self.land_detector())
         self._take(t)
         out = self.commander.motor_output(t)
         if out is None:
@@ -156,17 +158,17 @@ class VirtualPx4:
         t = self.hrt(now)
         if t < self.stalled_until:
             return
-        roll, pitch, yaw, p, q, r = attitude_to_mavlink(euler, omega)       # NED/FRD, as PX4's
-        quat = [float(x) for x in quaternion_from_euler(roll, pitch, yaw)]
+        q_frd_ned, w_frd = attitude_to_px4(euler, omega)                  # FRD body -> NED, as PX4's
+        quat, rates = [float(x) for x in q_frd_ned], [float(x) for x in w_frd]
         us = self._stamp(t)
         T = self.types
         if self._due("vehicle_attitude", t):
             self._write("vehicle_attitude", T["VehicleAttitude"](timestamp=us, timestamp_sample=us, q=quat))
         if "vehicle_angular_velocity" in self.writers and self._due("vehicle_angular_velocity", t):
             self._write("vehicle_angular_velocity", T["VehicleAngularVelocity"](
-                timestamp=us, timestamp_sample=us, xyz=[float(p), float(q), float(r)]))
+                timestamp=us, timestamp_sample=us, xyz=rates))
         if self._due("vehicle_odometry", t):
-            self._write("vehicle_odometry", self._odometry(t, us, quat, (p, q, r)))
+            self._write("vehicle_odometry", self._odometry(t, us, quat, rates))
         self._status(t, us)
         if self._due("timesync_status", t, TIMESYNC_PERIOD_S):
             self._write("timesync_status", T["TimesyncStatus"](
@@ -257,6 +259,8 @@ class VirtualPx4:
                                        attitude=s.attitude, body_rate=s.body_rate,
                                        thrust_and_torque=s.thrust_and_torque, direct_actuator=s.direct_actuator)
         elif topic == "actuator_motors":
+            if all(math.isnan(x) for x in s.control[:N_MOTORS]):
+                self.received["actuator_motors_all_nan"] += 1          # the companion's "disarmed" (a stop)
             c.on_actuator_motors(t, list(s.control))
         elif topic == "actuator_servos":
             self.servos = np.asarray(s.control, float)
