@@ -376,3 +376,24 @@ def test_attitude_and_rates_arrive_as_the_links_frames_read_them(pair):
         euler, omega = attitude_from_px4(np.asarray(q, float), np.asarray(rates, float))
         assert np.allclose(euler, EULER, atol=1e-6) and np.allclose(omega, OMEGA, atol=1e-6)
     assert all(math.isnan(x) for x in o.position)                  # no visual odometry: no position estimate
+
+
+@pytest.mark.parametrize("pair", ["1.15", "1.17"], indirect=True)
+def test_status_changes_go_out_at_once_within_the_releases_rate_limit(pair):
+    """The handshake's two changes (offboard, then armed 13 ms later): 1.15 publishes each at once;
+    1.17's rate_limit (5 Hz) holds the second back until 200 ms after the first."""
+    vp, co = pair
+    co.sent_mode = True
+    run(vp, co, 0.6)
+    co.got["vehicle_status"].clear()
+    co.sent_mode = False
+    run(vp, co, 0.8, lambda k, t: handshake(k, t, co, at=(0.1, 0.12)))
+    rx = [t for t, s in co.got["vehicle_status"]]
+    states = [(s.arming_state, s.nav_state) for _, s in co.got["vehicle_status"]]
+    i = states.index((VS.ARMING_STATE_DISARMED, VS.NAVIGATION_STATE_OFFBOARD))
+    j = states.index((VS.ARMING_STATE_ARMED, VS.NAVIGATION_STATE_OFFBOARD))
+    gap = rx[j] - rx[i]
+    if vp.version == "1.17":
+        assert 0.18 <= gap <= 0.25, gap
+    else:
+        assert gap <= 0.05, gap

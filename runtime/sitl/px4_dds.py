@@ -83,7 +83,8 @@ class VirtualPx4:
             self.participant.close()
             raise
         self._next = {}                          # topic -> s (hrt) of its next publication
-        self._last_status = None
+        self._last_status = None                 # (armed, nav_state, failsafe) last published
+        self._status_t = -math.inf               # hrt s of that publication
         self.received: collections.Counter = collections.Counter()      # topic -> samples taken
         self.published: collections.Counter = collections.Counter()     # topic -> samples written
         self.position = None                     # the newest visual odometry: (t, position (3,), velocity (3,)) NED
@@ -215,14 +216,17 @@ class VirtualPx4:
         self.published[topic] += 1
 
     def _status(self, t, us) -> None:
+        """VehicleStatus every STATUS_PERIOD_S and on a change, never twice within PX4's interval (a
+        change waits for it, as uORB's interval holds the newest sample back)."""
         c = self.commander
         VS = self.types["VehicleStatus"]
         key = (c.armed, c.nav_state, c.failsafe)
-        if key == self._last_status and not self._due("vehicle_status", t, STATUS_PERIOD_S):
+        since = t - self._status_t
+        if since < publish_interval_s("vehicle_status", self.version):
             return
-        if key != self._last_status:
-            self._next["vehicle_status"] = t + max(publish_interval_s("vehicle_status", self.version), STATUS_PERIOD_S)
-        self._last_status = key
+        if key == self._last_status and since < STATUS_PERIOD_S:
+            return
+        self._last_status, self._status_t = key, t
         self._write("vehicle_status", VS(
             timestamp=us, arming_state=VS.ARMING_STATE_ARMED if c.armed else VS.ARMING_STATE_DISARMED,
             nav_state=c.nav_state, nav_state_user_intention=c.user_mode, nav_state_timestamp=self._stamp(c.mode_t),
