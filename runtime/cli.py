@@ -8,7 +8,7 @@
     tiltmrac campaign SCENARIO --n N --law LAW [--law LAW ...] --vary KEY=DIST [...] --seed S
                       [--scheduler local | tcp://HOST:PORT] [--workers W] --out DIR [--set ...]
     tiltmrac sitl SCENARIO [--duration S] [--autopilot URL | px4-dds] [--mocap URL] [--servo-link PATH]
-                  [--px4-version V] [--dds-domain N] [--com-of-loss-t S]
+                  [--px4-version V] [--dds-domain N] [--com-of-loss-t S] [--tilts ax12|px4]
                   [--truth FILE] [--fault KIND@T[:ARG] ...] [--set ...]
 
 ``simulate`` flies one scenario (``runtime/sim/flight.py``) and writes DIR/log.parquet,
@@ -178,6 +178,8 @@ def _parser():
     v.add_argument("--dds-domain", type=int, metavar="N", help="px4-dds: the DDS domain id (default: the link's)")
     v.add_argument("--com-of-loss-t", type=float, metavar="S",
                    help="px4-dds: PX4's COM_OF_LOSS_T, s without OffboardControlMode before offboard is lost (1.0)")
+    v.add_argument("--tilts", default="ax12", metavar="SOURCE",
+                   help="the tilts' goals: ax12 (the AX-12A bus, default) or px4 (ActuatorServos via px4-dds)")
     v.add_argument("--fault", action="append", default=[], metavar="KIND@T[:ARG]",
                    help="mocap-drop@T:S, servo-corrupt@T:N, servo-overload@T:ID, autopilot-close@T; "
                         "px4-dds: offboard-loss@T, dds-stall@T:S")
@@ -326,12 +328,13 @@ def _sitl(args):
         app.check_faults(args.fault, args.autopilot)
         dds = {"px4_version": args.px4_version, "dds_domain": args.dds_domain, "com_of_loss_t": args.com_of_loss_t}
         app.check_dds_options(args.autopilot, **dds)
+        app.check_tilts(args.tilts, args.autopilot)
     except ValueError as err:
         raise CommandError(str(err)) from None
     with _staged_truth(args.truth, args.force) as truth:
         summary = app.run(args.scenario, overrides=args.overrides, duration=args.duration,
                           autopilot_url=args.autopilot, mocap_url=args.mocap, servo_link=args.servo_link,
-                          truth=truth, faults=args.fault, signing_key=args.signing_key, **dds)
+                          truth=truth, faults=args.fault, signing_key=args.signing_key, tilts=args.tilts, **dds)
     return app.exit_code(summary)
 
 

@@ -356,6 +356,8 @@ from tiltmrac.runtime.core.exit_codes import ExitCode  # noqa: E402
     (["--fault", "offboard-loss@1"], "needs --autopilot px4-dds"),
     (["--fault", "dds-stall@1:2"], "needs --autopilot px4-dds"),
     (["--dds-domain", "3"], "--dds-domain: only with --autopilot px4-dds"),
+    (["--tilts", "px4"], "needs --autopilot px4-dds"),
+    (["--autopilot", "px4-dds", "--tilts", "pwm"], "--tilts 'pwm'"),
 ])
 def test_bad_px4_dds_arguments_are_one_line_and_bad_input(args, says, capsys, tmp_path):
     code = main(["sitl", "scenarios/paper_cart.toml", "--servo-link", str(tmp_path / "s"), *args])
@@ -397,3 +399,35 @@ def test_status_changes_go_out_at_once_within_the_releases_rate_limit(pair):
         assert 0.18 <= gap <= 0.25, gap
     else:
         assert gap <= 0.05, gap
+
+
+def test_actuator_servos_pass_as_the_motors_do_and_a_nan_servo_holds():
+    c = Commander()
+    c.on_actuator_servos(0.0, [0.5] * 8)
+    assert c.servo_output() is None and c.dropped["servos_not_armed"] == 1
+    c, t = in_offboard_armed()
+    c.on_actuator_servos(t, [0.5, -0.25, 2.0, math.nan] + [math.nan] * 4)
+    assert c.servo_output().tolist() == [0.5, -0.25, 1.0, 0.0]
+    c.on_actuator_servos(t, [math.nan, 0.1, 0.1, 0.1])
+    assert c.servo_output().tolist() == [0.5, 0.1, 0.1, 0.1]
+
+
+def test_tilts_through_px4_reach_the_plant_as_the_companions_px4servos_writes_them(pair):
+    """The companion's Px4Servos mapping (control = alpha / DEFAULT_LIMIT_RAD) read back by the SITL's
+    tilt source gives the tilts the companion commanded."""
+    from tiltmrac.runtime.flight.servos import DEFAULT_LIMIT_RAD
+    from tiltmrac.runtime.link.ax12 import RAD_PER_TICK
+    from tiltmrac.runtime.sitl.app import _Px4Tilts
+    from tiltmrac.runtime.sitl.vehicle import ZERO_TICKS
+    vp, co = pair
+    tilts = _Px4Tilts(vp, bus=None)
+    assert np.all(tilts.goal_ticks() == ZERO_TICKS)
+    alpha = np.array([0.2, -0.1, 0.05, -0.3])
+    w = co.p.writer("actuator_servos", vp.version, dds.companion_writer_qos())
+
+    def script(k, t):
+        handshake(k, t, co)
+        if t > 0.5:
+            w.write(co.T["ActuatorServos"](control=list(alpha / DEFAULT_LIMIT_RAD) + [math.nan] * 4))
+    run(vp, co, 1.0, script)
+    assert np.allclose((tilts.goal_ticks() - ZERO_TICKS) * RAD_PER_TICK, alpha, atol=1e-6)

@@ -111,14 +111,15 @@ def test_dds_stall_fault_loses_offboard_and_regains_it(tmp_path, dds_domain):
 
 
 # ---------------------------------------------------------------------- with tiltmrac fly over px4-dds
-def fly_over_dds(tmp_path, domain, mission_s, faults=()):
-    """sitl --autopilot px4-dds and fly with [autopilot] link = "px4-dds" on loopback; (sitl summary,
-    sitl's exit code, fly's exit code, fly's last stdout line)."""
+def fly_over_dds(tmp_path, domain, mission_s, faults=(), tilts="ax12"):
+    """sitl --autopilot px4-dds and fly with [autopilot] link = "px4-dds" on loopback, the tilts over the
+    AX-12A bus or (tilts="px4") as ActuatorServos through PX4; (sitl summary, sitl's exit code, fly's
+    exit code, fly's last stdout line)."""
     mocap = free_port()
     sitl = subprocess.Popen(
         [sys.executable, "-m", "tiltmrac.runtime.cli", "sitl", SCENARIO, "--duration", str(mission_s + 15),
          "--autopilot", "px4-dds", "--px4-version", DEFAULT_PX4_VERSION, "--dds-domain", str(domain),
-         "--mocap", f"udpout:127.0.0.1:{mocap}", "--servo-link", str(tmp_path / "servos"),
+         "--mocap", f"udpout:127.0.0.1:{mocap}", "--servo-link", str(tmp_path / "servos"), "--tilts", tilts,
          *[a for f in faults for a in ("--fault", f)]],
         stdin=subprocess.DEVNULL, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
     try:
@@ -127,7 +128,8 @@ def fly_over_dds(tmp_path, domain, mission_s, faults=()):
             [sys.executable, "-m", "tiltmrac.runtime.cli", "fly", "configs/fly_sitl.toml", "--out", str(tmp_path / "run"),
              "--set", 'autopilot.link="px4-dds"', "--set", f'autopilot.px4_version="{DEFAULT_PX4_VERSION}"',
              "--set", f"autopilot.dds_domain={domain}", "--set", f'mocap.url="udpin:127.0.0.1:{mocap}"',
-             "--set", f'servos.port="{tmp_path / "servos"}"', "--set", f"duration_s={mission_s}"],
+             "--set", f'servos.port="{tmp_path / "servos"}"', "--set", f"duration_s={mission_s}",
+             "--set", f'servos.link="{"px4" if tilts == "px4" else "dynamixel"}"'],
             stdin=subprocess.DEVNULL, capture_output=True, text=True, timeout=mission_s + 60)
         out, err = sitl.communicate(timeout=mission_s + 30)
     finally:
@@ -139,9 +141,11 @@ def fly_over_dds(tmp_path, domain, mission_s, faults=()):
     return lines[-1], sitl.returncode, fly.returncode, (fly.stdout.strip().splitlines() or [""])[-1] + fly.stderr[-1500:]
 
 
-def test_fly_over_px4_dds_flies_an_8_s_mission_and_lands(tmp_path, dds_domain):
-    """The handshake, 8 s of the README mission over DDS, the landing, the disarm and NaN at the end."""
-    summary, sitl_code, fly_code, fly_says = fly_over_dds(tmp_path, dds_domain, 8.0)
+@pytest.mark.parametrize("tilts", ["ax12", "px4"])
+def test_fly_over_px4_dds_flies_an_8_s_mission_and_lands(tmp_path, dds_domain, tilts):
+    """The handshake, 8 s of the README mission over DDS, the landing, the disarm and NaN at the end;
+    the tilts over the AX-12A bus, or as ActuatorServos through PX4."""
+    summary, sitl_code, fly_code, fly_says = fly_over_dds(tmp_path, dds_domain, 8.0, tilts=tilts)
     assert fly_code == ExitCode.OK and "mission completed and landed" in fly_says, fly_says
     assert sitl_code == ExitCode.OK and summary["outcome"] == "landed", summary
     px4 = summary["px4"]
@@ -150,6 +154,7 @@ def test_fly_over_px4_dds_flies_an_8_s_mission_and_lands(tmp_path, dds_domain):
     assert px4["received"]["actuator_motors"] > 8.0 * 140 and px4["visual_odometry"] > 8.0 * 100
     assert px4["received"]["actuator_motors_all_nan"] >= 1                     # fly's stop: disarmed motors
     assert px4["dropped"].get("motors_not_offboard", 0) == 0
+    assert (px4["received"].get("actuator_servos", 0) > 8.0 * 140) == (tilts == "px4")
 
 
 def test_fly_over_px4_dds_offboard_loss_ends_in_pxs_land_failsafe(tmp_path, dds_domain):

@@ -39,6 +39,7 @@ import numpy as np
 from .. import params as _params
 from ..core.exit_codes import ExitCode
 from ..core.landing import LANDED_HEIGHT_M, LANDED_TILT_RAD, tilt_rad
+from ..link.ax12 import RAD_PER_TICK
 from ..mission.scenario import load as load_scenario
 
 DEFAULTS = dict(autopilot="udpout:127.0.0.1:14550", mocap="udpout:127.0.0.1:14551",
@@ -48,6 +49,8 @@ PX4_DDS = "px4-dds"
 #: the faults of each kind of autopilot (parse_fault's one list is their union, in this order)
 MAVLINK_FAULTS = ("autopilot-close",)
 DDS_FAULTS = ("offboard-loss", "dds-stall")
+#: ``--tilts``: where the plant's tilt goals come from (the AX-12A bus, or PX4's ActuatorServos)
+TILTS = ("ax12", "px4")
 FAULT_KINDS = ("mocap-drop", "servo-corrupt", "servo-overload") + MAVLINK_FAULTS + DDS_FAULTS
 #: The virtual devices' MAVLink identities (docs/flying.md) and whom they accept.
 AUTOPILOT_ID, GROUND_ID, COMPANION_ID = (1, 1), (255, 190), (245, 191)
@@ -105,6 +108,38 @@ def check_dds_options(autopilot: str, px4_version=None, dds_domain=None, com_of_
     from .px4_dds import check_options
 
     check_options(px4_version, dds_domain, com_of_loss_t)
+
+
+def check_tilts(tilts: str, autopilot: str) -> None:
+    """Raise ValueError (one line) for a --tilts that is not one of TILTS, or "px4" without px4-dds."""
+    if tilts not in TILTS:
+        raise ValueError(f"--tilts {tilts!r}: one of {TILTS}")
+    if tilts == "px4" and autopilot != PX4_DDS:
+        raise ValueError(f"--tilts px4: the tilts come through PX4, which needs --autopilot {PX4_DDS}")
+
+
+class _Px4Tilts:
+    """The servo bus the vehicle sees when the tilt servos hang on PX4's outputs: the goals from the
+    virtual PX4's ActuatorServos (the companion's runtime/flight/px4_dds.py Px4Servos: control =
+    alpha / DEFAULT_LIMIT_RAD), in the bus's ticks; the present positions still go to the bus."""
+
+    def __init__(self, px4, bus):
+        from ..flight.servos import DEFAULT_LIMIT_RAD
+        from .vehicle import ZERO_TICKS
+
+        self.px4, self.bus, self.limit_rad, self.zero = px4, bus, DEFAULT_LIMIT_RAD, float(ZERO_TICKS)
+        self.priority = getattr(bus, "priority", None)
+
+    def goal_ticks(self) -> np.ndarray:
+        """(4,) goal positions in (fractional) ticks: the centre until PX4 passes a command on."""
+        alpha = self.px4.tilt_goals(self.limit_rad)
+        return np.full(4, self.zero) if alpha is None else alpha / RAD_PER_TICK + self.zero
+
+    def set_present_ticks(self, ticks) -> None:
+        self.bus.set_present_ticks(ticks)
+
+    def __getattr__(self, name):                  # the faults' hooks (corrupt_next_reply, set_error) go to the bus
+        return getattr(self.bus, name)
 
 
 class Faults:
@@ -171,11 +206,14 @@ class _GatedGround:
 
 def run(scenario_path, *, overrides=(), duration=None, autopilot_url=DEFAULTS["autopilot"],
         mocap_url=DEFAULTS["mocap"], servo_link=DEFAULTS["servo_link"], truth=None, faults=(),
-        signing_key=None, px4_version=None, dds_domain=None, com_of_loss_t=None, print_fn=print) -> dict:
+        signing_key=None, px4_version=None, dds_domain=None, com_of_loss_t=None, tilts=TILTS[0],
+        print_fn=print) -> dict:
     """Run the SITL vehicle; returns a summary (periods, failure, faults applied).
 
     autopilot_url: a MAVLink URL, or PX4_DDS for the virtual PX4 on uXRCE-DDS (px4_version, dds_domain
-    and com_of_loss_t apply to it; None: the link's defaults, runtime/sitl/px4_dds.py).
+    and com_of_loss_t apply to it; None: the link's defaults, runtime/sitl/px4_dds.py). tilts: where
+    the plant's servo goals come from, "ax12" (the AX-12A bus on the pty) or "px4" (ActuatorServos
+    through the virtual PX4, the companion's ``[servos] link = "px4"``).
     """
     from ..link.mavlink_link import load_signing_key, open_link
     from .mocap import VirtualGroundStation
@@ -184,6 +222,7 @@ def run(scenario_path, *, overrides=(), duration=None, autopilot_url=DEFAULTS["a
 
     plan_faults = [parse_fault(f) if isinstance(f, str) else f for f in faults]
     check_faults(plan_faults, autopilot_url)
+    check_tilts(tilts, autopilot_url)
     with warnings.catch_warnings():
         warnings.simplefilter("ignore", _params.ParameterWarning)
         scenario = load_scenario(scenario_path, overrides)
@@ -202,7 +241,7 @@ def run(scenario_path, *, overrides=(), duration=None, autopilot_url=DEFAULTS["a
         print_fn(f"sitl: servos on {servos.port}" + (f" (linked at {servo_link})" if servo_link else ""), flush=True)
         if ap_line:
             print_fn(ap_line, flush=True)
-        vehicle = SitlVehicle(scenario, autopilot, ground, servos)
+        vehicle = SitlVehicle(scenario, autopilot, ground, _Px4Tilts(autopilot, servos) if tilts == "px4" else servos)
         if autopilot_url == PX4_DDS:              # PX4's land detector: on the stand, or at rest after touchdown
             autopilot.land_detector = lambda: not vehicle.started or vehicle.resting is not None
         plan = Faults(plan_faults, vehicle, autopilot, ground, servos)

@@ -35,7 +35,10 @@ values and publishes what it reports. What it models, each from PX4-Autopilot's 
   the last values (ActuatorMotors has no timeout of its own: COM_OF_LOSS_T on the stream is the
   timeout). NaN is a disarmed motor (stopped: zero thrust); values are clipped to [0, 1]
   (non-reversible motors). Outside that, PX4's own controllers would fly the vehicle, which the
-  SITL does not model: its motors idle (zero thrust), the SitlVehicle's failsafe.
+  SITL does not model: its motors idle (zero thrust), the SitlVehicle's failsafe. ActuatorServos
+  (tilt servos on PX4's outputs) pass under the same conditions; a NaN servo, or one PX4 no longer
+  passes on, keeps its last goal (the SITL's choice: PX4 would output its disarmed value or run
+  its own allocation).
 
 Not modelled: RC, auto-disarm (COM_DISARM_PRFLT, COM_DISARM_LAND), PX4's estimator and position
 controller, preflight checks other than the mode's.
@@ -97,6 +100,7 @@ class Commander:
         self._ocm = None                         # (t received, flags dict) of the newest OffboardControlMode
         self._motors = None                      # (4,) the newest ActuatorMotors' control[0:4]
         self._output = None                      # (4,) what the motors run, None before the first acted-on command
+        self._servos = None                      # (4,) the tilt servos' goals in [-1, 1], None before the first
         self._position_t = -math.inf             # s, the newest vehicle_visual_odometry sample
         self.visual_odometry = 0                 # samples received
         self._landed = True                      # the land detector's verdict, for a disarm (set_landed)
@@ -117,6 +121,24 @@ class Commander:
             self.dropped[reason] += 1
             return
         self._motors = np.asarray(control, float)[:N_MOTORS].copy()
+
+    def on_actuator_servos(self, t: float, control) -> None:
+        """An ActuatorServos received at t: control (>= 4,) normalized tilts in [-1, 1], NaN = disarmed.
+
+        Acted on as ActuatorMotors are (armed, offboard, direct_actuator); a NaN servo keeps its last goal.
+        """
+        self.update(t)
+        reason = self._actuator_block(t)
+        if reason:
+            self.dropped[reason.replace("motors", "servos")] += 1
+            return
+        n = np.asarray(control, float)[:N_MOTORS]
+        last = np.zeros(N_MOTORS) if self._servos is None else self._servos
+        self._servos = np.where(np.isfinite(n), np.clip(n, -1.0, 1.0), last)
+
+    def servo_output(self) -> np.ndarray | None:
+        """The tilt servos' normalized goals (4,) in [-1, 1] PX4 last passed on, or None before any."""
+        return None if self._servos is None else self._servos.copy()
 
     def on_visual_odometry(self, t: float) -> None:
         """A VehicleOdometry on /fmu/in/vehicle_visual_odometry at t: PX4's estimator fuses it."""

@@ -88,7 +88,6 @@ class VirtualPx4:
         self.received: collections.Counter = collections.Counter()      # topic -> samples taken
         self.published: collections.Counter = collections.Counter()     # topic -> samples written
         self.position = None                     # the newest visual odometry: (t, position (3,), velocity (3,)) NED
-        self.servos = None                       # ActuatorServos' newest control (8,)
         self.stalled_until = -math.inf           # hrt s: no DDS traffic either way before it
         self.deaf_to = set()                     # topics the vehicle no longer hears (offboard-loss)
         self.land_detector = lambda: True        # () -> whether the vehicle is on the ground (set by sitl)
@@ -175,6 +174,12 @@ class VirtualPx4:
             self._write("timesync_status", T["TimesyncStatus"](
                 timestamp=us, source_protocol=T["TimesyncStatus"].SOURCE_PROTOCOL_DDS, remote_timestamp=us,
                 observed_offset=-self.offset_us, estimated_offset=-self.offset_us, round_trip_time=0))
+
+    def tilt_goals(self, limit_rad: float) -> np.ndarray | None:
+        """The tilts (4,) rad PX4's outputs command from ActuatorServos: control x limit_rad (the airframe
+        maps -1..1 of the output to -limit..+limit), or None before PX4 passed any on."""
+        n = self.commander.servo_output()
+        return None if n is None else n * float(limit_rad)
 
     # ------------------------------------------------------------------ faults
     def stall(self, now: float, seconds: float) -> None:
@@ -267,7 +272,7 @@ class VirtualPx4:
                 self.received["actuator_motors_all_nan"] += 1          # the companion's "disarmed" (a stop)
             c.on_actuator_motors(t, list(s.control))
         elif topic == "actuator_servos":
-            self.servos = np.asarray(s.control, float)
+            c.on_actuator_servos(t, list(s.control))
         elif topic == "vehicle_command":
             ack = c.on_command(t, s.command, s.param1, s.param2, s.target_system, s.target_component,
                                s.source_system, s.source_component)
