@@ -414,13 +414,18 @@ def test_actuator_servos_pass_as_the_motors_do_and_a_nan_servo_holds():
 
 def test_tilts_through_px4_reach_the_plant_as_the_companions_px4servos_writes_them(pair):
     """The companion's Px4Servos mapping (control = alpha / DEFAULT_LIMIT_RAD) read back by the SITL's
-    tilt source gives the tilts the companion commanded."""
+    tilt source (control x the paper mission's alpha_max) gives the tilts the companion commanded."""
     from tiltmrac.runtime.flight.servos import DEFAULT_LIMIT_RAD
     from tiltmrac.runtime.link.ax12 import RAD_PER_TICK
     from tiltmrac.runtime.sitl.app import _Px4Tilts
     from tiltmrac.runtime.sitl.vehicle import ZERO_TICKS
     vp, co = pair
-    tilts = _Px4Tilts(vp, bus=None)
+    import warnings
+    from tiltmrac.runtime.mission.scenario import load
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        alpha_max = load("scenarios/paper_cart.toml").controller_params()["alpha_max"]
+    tilts = _Px4Tilts(vp, bus=None, limit_rad=alpha_max)
     assert np.all(tilts.goal_ticks() == ZERO_TICKS)
     alpha = np.array([0.2, -0.1, 0.05, -0.3])
     w = co.p.writer("actuator_servos", vp.version, dds.companion_writer_qos())

@@ -120,14 +120,17 @@ def check_tilts(tilts: str, autopilot: str) -> None:
 
 class _Px4Tilts:
     """The servo bus the vehicle sees when the tilt servos hang on PX4's outputs: the goals from the
-    virtual PX4's ActuatorServos (the companion's runtime/flight/px4_dds.py Px4Servos: control =
-    alpha / DEFAULT_LIMIT_RAD), in the bus's ticks; the present positions still go to the bus."""
+    virtual PX4's ActuatorServos, in the bus's ticks; the present positions still go to the bus.
 
-    def __init__(self, px4, bus):
-        from ..flight.servos import DEFAULT_LIMIT_RAD
+    limit_rad: the tilt at control = 1, the airframe's output range, the mission's alpha_max (the
+    companion's Px4Servos, runtime/flight/px4_dds.py, writes control = alpha / DEFAULT_LIMIT_RAD,
+    configs/paper.toml's alpha_max).
+    """
+
+    def __init__(self, px4, bus, limit_rad: float):
         from .vehicle import ZERO_TICKS
 
-        self.px4, self.bus, self.limit_rad, self.zero = px4, bus, DEFAULT_LIMIT_RAD, float(ZERO_TICKS)
+        self.px4, self.bus, self.limit_rad, self.zero = px4, bus, float(limit_rad), float(ZERO_TICKS)
         self.priority = getattr(bus, "priority", None)
 
     def goal_ticks(self) -> np.ndarray:
@@ -226,7 +229,8 @@ def run(scenario_path, *, overrides=(), duration=None, autopilot_url=DEFAULTS["a
     with warnings.catch_warnings():
         warnings.simplefilter("ignore", _params.ParameterWarning)
         scenario = load_scenario(scenario_path, overrides)
-        g = scenario.controller_params()["g"]                 # m/s^2, for the touchdown speed
+        params = scenario.controller_params()
+        g = params["g"]                                       # m/s^2, for the touchdown speed
     key = load_signing_key(signing_key) if signing_key else None
     autopilot, ap_close, ap_line = _open_autopilot(autopilot_url, key, open_link, px4_version, dds_domain,
                                                    com_of_loss_t)
@@ -241,7 +245,8 @@ def run(scenario_path, *, overrides=(), duration=None, autopilot_url=DEFAULTS["a
         print_fn(f"sitl: servos on {servos.port}" + (f" (linked at {servo_link})" if servo_link else ""), flush=True)
         if ap_line:
             print_fn(ap_line, flush=True)
-        vehicle = SitlVehicle(scenario, autopilot, ground, _Px4Tilts(autopilot, servos) if tilts == "px4" else servos)
+        tilt_source = _Px4Tilts(autopilot, servos, params["alpha_max"]) if tilts == "px4" else servos
+        vehicle = SitlVehicle(scenario, autopilot, ground, tilt_source)
         if autopilot_url == PX4_DDS:              # PX4's land detector: on the stand, or at rest after touchdown
             autopilot.land_detector = lambda: not vehicle.started or vehicle.resting is not None
         plan = Faults(plan_faults, vehicle, autopilot, ground, servos)
