@@ -436,3 +436,23 @@ def test_tilts_through_px4_reach_the_plant_as_the_companions_px4servos_writes_th
             w.write(co.T["ActuatorServos"](control=list(alpha / DEFAULT_LIMIT_RAD) + [math.nan] * 4))
     run(vp, co, 1.0, script)
     assert np.allclose((tilts.goal_ticks() - ZERO_TICKS) * RAD_PER_TICK, alpha, atol=1e-6)
+
+
+def test_timestamps_as_pxs_client_converts_them(pair):
+    """Out: the agent host's Unix time (us). In: an OffboardControlMode stamped 1.2 s ago is 1.2 s old to
+    PX4 (no offboard signal, the arm refused); stamped 0 it is "now" (the arm accepted). (A stamp from
+    before PX4's boot wraps round in PX4's uint64 arithmetic and clamps to "now": hence the wait.)"""
+    vp, co = pair
+    run(vp, co, 1.5)
+    old = lambda: co.w["offboard_control_mode"].write(co.T["OffboardControlMode"](        # noqa: E731
+        timestamp=int((time.time() - 1.2) * 1e6), direct_actuator=True))
+    zero = lambda: co.w["offboard_control_mode"].write(co.T["OffboardControlMode"](timestamp=0, direct_actuator=True))  # noqa: E731
+    arm = dict(command=VC.VEHICLE_CMD_COMPONENT_ARM_DISARM, param1=1.0)
+    mode = dict(command=VC.VEHICLE_CMD_DO_SET_MODE, param1=1.0, param2=float(PX4_CUSTOM_MAIN_MODE_OFFBOARD))
+    run(vp, co, 0.4, lambda k, t: (old(), k == 30 and (co.command(**mode), co.command(**arm))))
+    assert co.acks() == [(VC.VEHICLE_CMD_DO_SET_MODE, ACK.VEHICLE_CMD_RESULT_ACCEPTED),
+                         (VC.VEHICLE_CMD_COMPONENT_ARM_DISARM, ACK.VEHICLE_CMD_RESULT_TEMPORARILY_REJECTED)]
+    run(vp, co, 0.3, lambda k, t: (zero(), k == 20 and co.command(**arm)))
+    assert co.acks()[-1] == (VC.VEHICLE_CMD_COMPONENT_ARM_DISARM, ACK.VEHICLE_CMD_RESULT_ACCEPTED)
+    rx, a = co.got["vehicle_attitude"][-1]
+    assert abs(a.timestamp / 1e6 - (time.time() - (time.monotonic() - rx))) < 0.05

@@ -70,9 +70,10 @@ class VirtualPx4:
         self.t_first_output = None               # hrt s when PX4 first passed ActuatorMotors on
         self.types = MESSAGES[px4_version]
         self.commander = Commander(com_of_loss_t)
-        self.t_boot = clock()
-        #: agent time - PX4 time (us), the session's time offset
-        self.offset_us = int(round(epoch() * 1e6))             # PX4's hrt is 0 at t_boot
+        self.t_boot, self.epoch = clock(), epoch
+        #: agent time - PX4 time (us), the session's time offset (PX4's hrt is 0 at t_boot); synced
+        #: again with every TimesyncStatus, as the client syncs its session every second
+        self.offset_us = int(round(epoch() * 1e6))
         self.participant = dds.Participant(self.domain)             # loopback only (dds.LOOPBACK_CONFIG)
         try:
             self.writers = {name: self.participant.writer(name, px4_version, dds.px4_writer_qos())
@@ -109,7 +110,8 @@ class VirtualPx4:
         """The run's facts for sitl's final line: the offboard transitions (t: s on PX4's clock, and
         t_mission: s since PX4 first passed the companion's thrust on), samples in and out, drops."""
         t0 = self.t_first_output
-        events = [{**e, "t_mission": None if t0 is None else round(e["t"] - t0, 3)} for e in self.events]
+        events = [{**e, "t": round(e["t"], 4), "t_mission": None if t0 is None else round(e["t"] - t0, 3)}
+                  for e in self.events]
         return {"px4_version": self.version, "domain": self.domain, "com_of_loss_t": self.commander.com_of_loss_t,
                 "armed": self.armed, "nav_state": int(self.commander.nav_state), "events": events,
                 "received": dict(self.received), "published": dict(self.published), "dropped": dict(self.dropped),
@@ -171,6 +173,8 @@ class VirtualPx4:
             self._write("vehicle_odometry", self._odometry(t, us, quat, rates))
         self._status(t, us)
         if self._due("timesync_status", t, TIMESYNC_PERIOD_S):
+            self.offset_us = int(round(self.epoch() * 1e6 - t * 1e6))      # the session's sync
+            us = self._stamp(t)
             self._write("timesync_status", T["TimesyncStatus"](
                 timestamp=us, source_protocol=T["TimesyncStatus"].SOURCE_PROTOCOL_DDS, remote_timestamp=us,
                 observed_offset=-self.offset_us, estimated_offset=-self.offset_us, round_trip_time=0))
