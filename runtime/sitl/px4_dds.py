@@ -14,9 +14,10 @@ the link's wire layer (runtime/link/px4_msgs.py, runtime/link/dds.py):
   on /fmu/in/vehicle_visual_odometry (counted, and taken as PX4's position estimate).
 
 The offboard logic is commander's (runtime/sitl/px4_commander.py). Rates: PX4 copies each
-/fmu/out topic at most once per ``publish_interval_s`` (dds.py, per release); the SITL
-publishes on that schedule from its 150 Hz periods, VehicleStatus at 2 Hz and on every change
+/fmu/out topic at most once per ``publish_interval_s`` (below, per release); the SITL publishes
+on that schedule from its 150 Hz periods, VehicleStatus at 2 Hz and on every change
 (Commander.cpp), TimesyncStatus at 1 Hz (the client's session sync), every ack at once.
+ActuatorServos drive the tilts (``tilt_goals``) when sitl runs with ``--tilts px4``.
 
 Clocks: PX4's own is hrt, s since this object was made. Outgoing timestamps are in the agent's
 clock, as the client's serializer adds the session's time offset (the agent host's Unix time,
@@ -239,7 +240,8 @@ class VirtualPx4:
         self._write("vehicle_status", VS(
             timestamp=us, arming_state=VS.ARMING_STATE_ARMED if c.armed else VS.ARMING_STATE_DISARMED,
             nav_state=c.nav_state, nav_state_user_intention=c.user_mode, nav_state_timestamp=self._stamp(c.mode_t),
-            failsafe=c.failsafe, system_id=c.system_id, component_id=c.component_id, vehicle_type=1,
+            failsafe=c.failsafe, system_id=c.system_id, component_id=c.component_id,
+            vehicle_type=1,                      # VEHICLE_TYPE_ROTARY_WING of VehicleStatus.msg
             pre_flight_checks_pass=True, power_input_valid=True))
 
     def _odometry(self, t, us, quat, rates):
