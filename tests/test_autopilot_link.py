@@ -276,3 +276,37 @@ def test_runtime_links_never_import_sympy_or_casadi():
             "bad = [m for m in ('sympy', 'casadi') if m in sys.modules]\n"
             "assert not bad, bad\n")
     subprocess.run([sys.executable, "-c", code], check=True, timeout=60)
+
+
+# ------------------------------------------------------------------ the attitude stream's period
+def test_stream_period_is_the_mean_gap_over_its_window():
+    from tiltmrac.runtime.flight.autopilot import StreamPeriod
+
+    regular, capped, lossy = StreamPeriod(), StreamPeriod(), StreamPeriod()
+    assert regular.period_s is None
+    for k in range(300):                               # 2 s of a 150 Hz stream
+        regular.note(k / 150)
+        if k % 3 != 1:                                 # 100 Hz capped on a 150 Hz source: 6.7, 13.3, 6.7 ... ms
+            capped.note(k / 150)
+        if k != 250:                                   # one sample lost
+            lossy.note(k / 150)
+    assert regular.period_s == pytest.approx(1 / 150, rel=1e-9)
+    assert capped.period_s == pytest.approx(0.010, rel=0.02)
+    assert lossy.period_s == pytest.approx(1 / 150, rel=0.02)
+    lossy.note(0.0)                                    # the autopilot restarted: its clock went back
+    assert lossy.period_s is None
+
+
+def test_a_capped_attitude_stream_is_not_taken_for_the_loops_rate(autopilot_pair):
+    """PX4 forwarding a 150 Hz source at most at 100 Hz spaces the samples 6.7 and 13.3 ms apart: the
+    companion must see 100 Hz (so the 150 Hz loop keeps its timer), not the 150 Hz of the short gaps."""
+    ap, va = autopilot_pair
+    first_contact(ap, va)
+    t = 0.0
+    for k in range(1, 120):
+        if k % 3 == 1:
+            continue
+        t = k / 150
+        va.send_state(t, np.zeros(3), np.zeros(3))
+        wait_for(lambda: (ap.update(t), ap.attitude is not None and ap.attitude.time_boot_ms == int(t * 1000))[1])
+    assert ap.attitude_period_s == pytest.approx(0.010, rel=0.03)

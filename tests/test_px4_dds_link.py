@@ -7,6 +7,7 @@ scripts it: denied, silent), publishes VehicleStatus, VehicleAttitude and Vehicl
 and records what the companion writes. It runs in the test's own thread: the link's handshake
 calls it every period (``pump``), a fake clock makes the waits instant.
 """
+import itertools
 import math
 
 import numpy as np
@@ -48,7 +49,8 @@ class ScriptedPx4:
     """PX4 behind the bridge (module docstring). results: {command id: VehicleCommandAck result};
     silent: command ids never answered; attitude_period_s: its VehicleAttitude stream's period."""
 
-    def __init__(self, domain, version, results=None, silent=(), attitude_period_s=0.010, euler=(0.1, -0.2, 0.3)):
+    def __init__(self, domain, version, results=None, silent=(), attitude_period_s=0.010, euler=(0.1, -0.2, 0.3),
+                 attitude_gaps_s=None):
         self.p, self.version = dds.Participant(domain), version
         self.readers = {n: self.p.reader(n, version, dds.px4_reader_qos(n))
                         for n, t in dds.TOPICS.items() if t.direction == "in"}
@@ -56,6 +58,8 @@ class ScriptedPx4:
                         for n, t in dds.TOPICS.items() if t.direction == "out"}
         self.results, self.silent = dict(results or {}), set(silent)
         self.attitude_period_s, self.euler = attitude_period_s, euler
+        # the gaps between attitudes, cycled (PX4's rate cap on a faster source spaces them unevenly)
+        self.attitude_gaps_s = itertools.cycle(attitude_gaps_s or [attitude_period_s])
         self.nav_state, self.arming_state = STATUS.NAVIGATION_STATE_POSCTL, STATUS.ARMING_STATE_DISARMED
         self.got = {n: [] for n in self.readers}         # (now, sample) of everything the companion wrote
         self.next_attitude, self.stamp_us = None, 1_000_000
@@ -91,8 +95,9 @@ class ScriptedPx4:
         cls = dds.message_type("vehicle_status", self.version)
         self.writers["vehicle_status"].write(cls(nav_state=self.nav_state, arming_state=self.arming_state))
         if self.next_attitude is None or now >= self.next_attitude:
-            self.next_attitude = now + self.attitude_period_s
-            self.stamp_us += int(round(self.attitude_period_s * 1e6))
+            gap = next(self.attitude_gaps_s)
+            self.next_attitude = now + gap
+            self.stamp_us += int(round(gap * 1e6))
             self.writers["vehicle_angular_velocity"].write(px4_msgs.VehicleAngularVelocity(
                 timestamp_sample=self.stamp_us, xyz=[0.1, 0.2, 0.3]))
             q = quaternion_from_euler(*self.euler)
@@ -397,21 +402,26 @@ def test_a_landing_ends_with_nan_to_the_motors(link):
     assert all(math.isnan(c) for c in px4.got["actuator_motors"][-1][1].control)
 
 
-@pytest.mark.parametrize("period_s,synced", [(0.010, False), (1 / 150, True)])
-def test_the_loop_syncs_to_px4s_attitude_only_at_its_own_rate(dds_domain, period_s, synced):
-    """PX4's default 100 Hz cap: the 150 Hz loop runs on its timer with the newest sample; a stream
-    configured to the loop's rate starts the cycles (runner._synced, SYNC_RATE_TOLERANCE)."""
+@pytest.mark.parametrize("gaps_s,period_s,synced", [
+    ([0.010], 0.010, False),
+    ([1 / 150], 1 / 150, True),
+    ([1 / 150, 2 / 150], 0.010, False),        # 100 Hz capped on a 150 Hz source: gaps of 6.7 and 13.3 ms
+], ids=["100Hz", "150Hz", "100Hz-capped-150Hz-source"])
+def test_the_loop_syncs_to_px4s_attitude_only_at_its_own_rate(dds_domain, gaps_s, period_s, synced):
+    """PX4's default 100 Hz cap: the 150 Hz loop runs on its timer with the newest sample, also when the
+    cap spaces the samples unevenly (each short gap alone looks like 150 Hz); a stream configured to the
+    loop's rate starts the cycles (runner._synced, SYNC_RATE_TOLERANCE)."""
     clock = FakeClock()
-    px4 = ScriptedPx4(dds_domain, "1.15", attitude_period_s=period_s)
+    px4 = ScriptedPx4(dds_domain, "1.15", attitude_gaps_s=gaps_s)
     ap = Px4DdsAutopilot(dds.Participant(dds_domain), "1.15", ThrustMap(10.0, 0.5), clock=clock)
     try:
-        for _ in range(40):
+        for _ in range(120):                    # 0.8 s: the estimate's window (0.5 s) filled
             px4.step(clock())
             ap.update(clock())
-            clock.sleep(period_s)
+            clock.sleep(min(gaps_s))
         cfg = load_fly_config(CONFIG)
         r = Runner(cfg, load(cfg[""]["mission"]), ap, FakeMocap(), FakeServos(), Recorder())
-        assert ap.attitude_period_s == pytest.approx(period_s, abs=2e-6) and r._synced() is synced
+        assert ap.attitude_period_s == pytest.approx(period_s, rel=0.02) and r._synced() is synced
     finally:
         ap.close()
         px4.p.close()

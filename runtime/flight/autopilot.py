@@ -38,6 +38,7 @@ uXRCE-DDS instead (runtime/flight/px4_dds.py, docs/px4-dds.md).
 """
 from __future__ import annotations
 
+import collections
 import math
 import time
 from dataclasses import dataclass
@@ -52,7 +53,8 @@ from .thrust_map import ThrustMap
 
 N_MOTORS = 4
 REBOOT_BACKSTEP_MS = 1000      # time_boot_ms this far behind the newest: the autopilot restarted
-PERIOD_GAIN = 0.05             # weight of one gap in the stream-period average (about 20 samples)
+#: s of the autopilot's own clock over which its attitude stream's period is averaged (``StreamPeriod``)
+PERIOD_WINDOW_S = 0.5
 
 
 @dataclass(frozen=True)
@@ -67,6 +69,37 @@ class AttitudeSample:
     euler: np.ndarray
     omega: np.ndarray
     time_boot_ms: int
+
+
+class StreamPeriod:
+    """The period (s) of a sample stream: the mean gap between its stamps over the last
+    ``window_s`` of its own clock, i.e. the samples it delivers per second, however their gaps
+    are spaced.
+
+    Why a mean over a window and not each gap: a PX4 topic capped at 100 Hz on a 150 Hz source
+    comes with gaps of 6.7 and 13.3 ms alternately; judged gap by gap (the long ones taken for
+    lost samples) it looks like a 150 Hz stream, and a loop synchronized to it would start every
+    other cycle late. A sample really lost lengthens the mean by one gap in the window (1 in 75 at
+    150 Hz). A stamp that goes back (the autopilot restarted) starts the window again.
+    """
+
+    def __init__(self, window_s: float = PERIOD_WINDOW_S):
+        self.window_s = float(window_s)
+        self._stamps: collections.deque[float] = collections.deque()
+
+    def note(self, stamp_s: float) -> None:
+        """Take the stamp (s, the stream's own clock) of a new sample."""
+        if self._stamps and stamp_s <= self._stamps[-1]:
+            self._stamps.clear()
+        self._stamps.append(float(stamp_s))
+        while self._stamps[-1] - self._stamps[0] > self.window_s:
+            self._stamps.popleft()
+
+    @property
+    def period_s(self) -> float | None:
+        """The mean gap (s) over the window, or None before two samples."""
+        n = len(self._stamps)
+        return None if n < 2 else (self._stamps[-1] - self._stamps[0]) / (n - 1)
 
 
 @runtime_checkable
@@ -110,13 +143,18 @@ class MavlinkAutopilot:
         self.custom_mode = 0
         self.system_status = 0                       # MAV_STATE
         self.ignored = 0                             # accepted by the link but not used here
-        self.attitude_period_s: float | None = None  # the ATTITUDE stream's period on the autopilot's clock (s)
+        self._period = StreamPeriod()               # the ATTITUDE stream's, on the autopilot's clock
         self._t0 = time.monotonic()
 
     @property
     def attitude(self) -> AttitudeSample | None:
         """The newest ATTITUDE in tiltmrac's frames, or None before the first."""
         return self._attitude
+
+    @property
+    def attitude_period_s(self) -> float | None:
+        """The ATTITUDE stream's period on the autopilot's clock (s, StreamPeriod), None before two."""
+        return self._period.period_s
 
     @property
     def armed(self) -> bool:
@@ -158,18 +196,8 @@ class MavlinkAutopilot:
             self.ignored += 1
             return
         euler, omega = attitude_from_mavlink(*values)
-        if last is not None and msg.time_boot_ms > last.time_boot_ms:
-            self._note_period(1e-3 * (msg.time_boot_ms - last.time_boot_ms))
+        self._period.note(1e-3 * msg.time_boot_ms)  # ms stamps: a 150 Hz stream's gaps are 6 or 7 ms
         self._attitude = AttitudeSample(now, euler, omega, int(msg.time_boot_ms))
-
-    def _note_period(self, gap_s: float) -> None:
-        """Follow the stream's period: an average of the gaps between stamps (ms steps, so one
-        gap is 6 or 7 ms for a 150 Hz stream), with gaps of lost samples left out."""
-        p = self.attitude_period_s
-        if p is None:
-            self.attitude_period_s = gap_s
-        elif gap_s < 1.5 * p + 1e-3:
-            self.attitude_period_s = p + PERIOD_GAIN * (gap_s - p)
 
     def wait_readable(self, timeout_s: float) -> bool:
         """Wait up to timeout_s (s) for a datagram from the link (the loop's sync, runner.py)."""

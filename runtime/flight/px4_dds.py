@@ -50,7 +50,7 @@ from numpy.typing import ArrayLike
 from ..link import dds
 from ..link.frames import attitude_from_px4, ours_to_ned
 from ..link.px4_msgs import MAV_MODE_FLAG_CUSTOM_MODE_ENABLED, PX4_CUSTOM_MAIN_MODE_OFFBOARD
-from .autopilot import N_MOTORS, PERIOD_GAIN, AttitudeSample
+from .autopilot import N_MOTORS, AttitudeSample, StreamPeriod
 
 if TYPE_CHECKING:
     from .mocap import MocapSample
@@ -118,7 +118,7 @@ class Px4DdsAutopilot:
         self._waitset = dds.readable_waitset(participant, self.readers["vehicle_attitude"])
         self._attitude: AttitudeSample | None = None
         self._attitude_us: int | None = None      # timestamp_sample of the newest attitude (us)
-        self.attitude_period_s: float | None = None
+        self._period = StreamPeriod()               # the VehicleAttitude stream's, on PX4's clock
         self._rates_frd: np.ndarray | None = None   # the newest body rates (FRD, rad/s) ...
         self._rates_from = None                      # ... and their topic
         self.status = None                           # the newest VehicleStatus
@@ -175,6 +175,11 @@ class Px4DdsAutopilot:
         if self.streaming and (self._last_stream is None or now - self._last_stream >= 0.9 * self.stream_period_s):
             self._write("offboard_control_mode", timestamp=wall_us(), direct_actuator=True)
             self._last_stream = now
+
+    @property
+    def attitude_period_s(self) -> float | None:
+        """The VehicleAttitude stream's period on PX4's clock (s, StreamPeriod), None before two samples."""
+        return self._period.period_s
 
     def wait_readable(self, timeout_s: float) -> bool:
         """Wait up to timeout_s (s) for a VehicleAttitude not yet taken (the loop's sync, runner.py)."""
@@ -329,18 +334,9 @@ class Px4DdsAutopilot:
             self.ignored += 1
             return
         euler, omega = attitude_from_px4(q, self._rates_frd)
-        if last is not None and stamp > last:
-            self._note_period(1e-6 * (stamp - last))
+        self._period.note(1e-6 * stamp)
         self._attitude_us = stamp
         self._attitude = AttitudeSample(now, euler, omega, stamp // 1000)
-
-    def _note_period(self, gap_s: float) -> None:
-        """The VehicleAttitude stream's period: an average of the stamp gaps, lost samples' gaps left out."""
-        p = self.attitude_period_s
-        if p is None:
-            self.attitude_period_s = gap_s
-        elif gap_s < 1.5 * p + 1e-4:
-            self.attitude_period_s = p + PERIOD_GAIN * (gap_s - p)
 
     def _on_vehicle_angular_velocity(self, now, s) -> None:
         self._take_rates(s.xyz, "vehicle_angular_velocity")
