@@ -302,11 +302,13 @@ def test_a_capped_attitude_stream_is_not_taken_for_the_loops_rate(autopilot_pair
     companion must see 100 Hz (so the 150 Hz loop keeps its timer), not the 150 Hz of the short gaps."""
     ap, va = autopilot_pair
     first_contact(ap, va)
-    t = 0.0
+    def arrived(t):
+        ap.update(t)
+        return ap.attitude is not None and ap.attitude.time_boot_ms == int(t * 1000)
+
     for k in range(1, 120):
         if k % 3 == 1:
             continue
-        t = k / 150
-        va.send_state(t, np.zeros(3), np.zeros(3))
-        wait_for(lambda: (ap.update(t), ap.attitude is not None and ap.attitude.time_boot_ms == int(t * 1000))[1])
+        va.send_state(k / 150, np.zeros(3), np.zeros(3))
+        wait_for(lambda t=k / 150: arrived(t))
     assert ap.attitude_period_s == pytest.approx(0.010, rel=0.03)
