@@ -15,7 +15,9 @@ The outcome (``outcome``, docs/flying.md, Exit codes) is told by an ExitCode and
 line: OK when the mission ran to its end and the landing is confirmed by measurements
 (fresh motion capture within ``LANDED_HEIGHT_M`` of the ground, fresh attitude tilted
 ``LANDED_TILT_RAD`` at most), FAILSAFE_LANDED when a failsafe ended it and the landing is
-confirmed, CRASHED when it is not (control lost), LINK_FAILED when the links never came up.
+confirmed, CRASHED when it is not (control lost), LINK_FAILED when the links never came up. A
+flight handed to PX4 (runner.py, the watch) is FAILSAFE_LANDED when the watch saw PX4's failsafe
+land it, else CRASHED: not confirmed within the watch's bound, or the motion capture went stale.
 Nothing here imports sympy or casadi.
 """
 from __future__ import annotations
@@ -216,6 +218,9 @@ def outcome(runner: Runner) -> tuple[ExitCode, str]:
     ended = getattr(runner, "ended_at", None)
     measured, where = landing_confirmed(runner, runner.clock() if ended is None else ended)
     landed = runner.landed_confirmed and measured     # the loop saw the touch-down; the last samples agree
+    watch = getattr(runner, "watch", None)
+    if watch is not None and runner.mode == "done":
+        return _watch_outcome(watch, landed, where)
     cause = _failure(runner)
     if runner.mode == "done" and landed:
         if runner.failsafe == 0:
@@ -223,6 +228,19 @@ def outcome(runner: Runner) -> tuple[ExitCode, str]:
         return ExitCode.FAILSAFE_LANDED, f"{cause} ended the mission; landed ({where})"
     why = cause or ("the landing ended" if runner.mode == "done" else f"the loop stopped in {runner.mode}")
     return ExitCode.CRASHED, f"control lost ({why}); landing not confirmed: {where}"
+
+
+def _watch_outcome(watch: dict, landed: bool, where: str) -> tuple[ExitCode, str]:
+    """The outcome of a flight handed to PX4 (runner.py, the watch): FAILSAFE_LANDED when the watch saw
+    PX4's failsafe land it and the last samples agree, else CRASHED saying what was missing."""
+    handed = f"failsafe:{watch['cause']} handed the vehicle to PX4"
+    if landed:
+        return ExitCode.FAILSAFE_LANDED, f"{handed}; PX4's failsafe landed it ({where})"
+    if watch["end"] == "mocap_stale":
+        return ExitCode.CRASHED, (f"{handed}; PX4's failsafe: the motion capture went stale, nothing to "
+                                  f"confirm a landing with ({where})")
+    return ExitCode.CRASHED, (f"{handed}; PX4's failsafe: landing not confirmed from the motion capture "
+                              f"within {watch['bound_s']:.1f} s ({where})")
 
 
 def landing_confirmed(runner: Runner, now: float) -> tuple[bool, str]:

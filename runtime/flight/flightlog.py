@@ -65,8 +65,9 @@ FLIGHT_COLUMNS = (("mode", "int32"), ("failsafe", "int32"), ("loop_period_s", "f
                   ("compute_s", "float64"), ("command_latency_s", "float64"), ("mocap_age_s", "float64"), ("attitude_age_s", "float64"),
                   ("heartbeat_age_s", "float64"), ("servo_error", "int32"))
 
-#: The state machine's codes in the ``mode`` column.
-MODES = {"idle": 0, "armed": 1, "flying": 2, "landing": 3, "failsafe": 4, "done": 5}
+#: The state machine's codes in the ``mode`` column (runtime/flight/runner.py); new ones go at the end,
+#: so that a code keeps its meaning in old logs. handed_over: the watch after a handover to PX4.
+MODES = {"idle": 0, "armed": 1, "flying": 2, "landing": 3, "failsafe": 4, "done": 5, "handed_over": 6}
 
 STREAM, EVENTS = "flight.arrows", "events.jsonl"
 _META = b"tiltmrac.flight"

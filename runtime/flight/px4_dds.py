@@ -30,10 +30,12 @@ Once engaged, VehicleStatus leaving offboard or disarming makes ``offboard_lost`
 runner's OFFBOARD_LOST failsafe): from then on PX4 flies, and nothing more is written to its
 actuators, not even NaN. ``stop_motors`` (the runner's stop) sends ActuatorMotors all NaN while
 the link is in control (a landing's end), or, with ``handover`` (the runner's HEARTBEAT_LOST,
-ATTITUDE_STALE: PX4 silent, the link perhaps broken one way only), hands the vehicle to PX4: no
-more OffboardControlMode nor actuator messages, so that PX4's own offboard-loss failsafe
-(COM_OF_LOSS_T, then COM_OBL_RC_ACT) flies it rather than a stop cutting the motors in the air.
-``close`` sends NaN and disarms while still in control.
+ATTITUDE_STALE: PX4 silent, the link perhaps broken one way only; and OFFBOARD_LOST), hands the
+vehicle to PX4: no more OffboardControlMode nor actuator messages, so that PX4's own
+offboard-loss failsafe (COM_OF_LOSS_T, then COM_OBL_RC_ACT) flies it rather than a stop cutting
+the motors in the air. ``flies_failsafe`` then says so, and the runner watches PX4's landing
+(runner.py, the watch), the motion capture still forwarded; ``vehicle_state`` names PX4's
+nav_state and arming_state for its events. ``close`` sends NaN and disarms while still in control.
 
 Timestamps sent to PX4 are microseconds of the companion's wall clock (the agent's clock, which
 the bridge's time synchronization maps to PX4's); received ones only enter as differences.
@@ -86,6 +88,14 @@ class Px4Refused(Px4Error):
     def __init__(self, command: str, result: str):
         super().__init__(f"PX4 refused {command}: VehicleCommandAck result {result}")
         self.command, self.result = command, result
+
+
+def _state_name(status, prefix: str, value: int) -> str:
+    """The name of VehicleStatus constant prefix + NAME whose value is value, or str(value)."""
+    for name in dir(status):
+        if name.startswith(prefix) and getattr(status, name) == value:
+            return name.removeprefix(prefix)
+    return str(int(value))
 
 
 def wall_us() -> int:
@@ -194,14 +204,30 @@ class Px4DdsAutopilot:
         return n
 
     def stop_motors(self, handover: bool = False) -> None:
-        """The runner's stop, while the link is in control: ActuatorMotors all NaN (disarmed: stopped), or
-        with handover the vehicle to PX4: OffboardControlMode stops and nothing more is written."""
-        if not self.in_control:
-            return
+        """The runner's stop: while the link is in control, ActuatorMotors all NaN (disarmed: stopped); or
+        with handover the vehicle to PX4 (also after PX4 took it back): OffboardControlMode stops and
+        nothing more is written to the actuators (the motion capture still goes to PX4: send_mocap)."""
         if handover:
-            self.streaming, self.handed_over = False, True
-        else:
+            self.handed_over = self.handed_over or self.engaged
+            self.streaming = False
+        elif self.in_control:
             self._motors([])
+
+    @property
+    def flies_failsafe(self) -> bool:
+        """PX4 flies the vehicle on its own failsafe: it was engaged, then handed over or taken back
+        (the runner's watch follows, runner.py)."""
+        return self.engaged and (self.handed_over or self.offboard_lost is not None)
+
+    @property
+    def vehicle_state(self) -> dict[str, str] | None:
+        """PX4's nav_state and arming_state of the newest VehicleStatus, by name (e.g. AUTO_LAND, ARMED;
+        the number for a state px4_msgs.py does not name), or None before the first."""
+        s = self.status
+        if s is None:
+            return None
+        return {"nav_state": _state_name(s, "NAVIGATION_STATE_", s.nav_state),
+                "arming_state": _state_name(s, "ARMING_STATE_", s.arming_state)}
 
     def send_heartbeat(self) -> None:
         """Nothing to send: OffboardControlMode, streamed by update, is the companion's liveness to PX4."""

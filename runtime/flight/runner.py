@@ -1,7 +1,8 @@
 """The companion computer's control loop: links in, one control step, commands out, a log row.
 
-States (``MODE``): idle -> armed -> flying -> landing -> done, and failsafe. Each cycle
-(1/rate of wall time, paced on the monotonic clock):
+States (``MODE``): idle -> armed -> flying -> landing -> done, and failsafe; handed_over (the
+watch, below) between a handover to the autopilot and done. Each cycle (1/rate of wall time,
+paced on the monotonic clock):
 
 1. drain the autopilot (ATTITUDE, HEARTBEAT) and motion capture (ODOMETRY);
 2. check the failsafes (below) and move the state machine;
@@ -29,9 +30,9 @@ Failsafes, each logged as an event and a bit of ``failsafe``:
 | cause | trigger | action |
 |---|---|---|
 | MOCAP_STALE | newest position older than mocap.timeout_ms | blind: the position is held at the last sample (velocity 0), the reference holds it for BLIND_HOLD_S, then descends from it at land_rate (a blind landing); once MOCAP_FRESH_SAMPLES new samples in a row are fresh again, the held position is released and the vehicle lands on fresh data: the landing starts again from the measured position |
-| HEARTBEAT_LOST | no accepted packet from the autopilot (any message, not only HEARTBEAT) for autopilot.heartbeat_timeout_s | nothing can reach the motors: stop commanding, tilts to 0, done (the px4-dds link hands the vehicle to PX4 instead of stopping its motors: no more OffboardControlMode nor ActuatorMotors, so PX4's offboard-loss failsafe takes over after its COM_OF_LOSS_T) |
+| HEARTBEAT_LOST | no accepted packet from the autopilot (any message, not only HEARTBEAT) for autopilot.heartbeat_timeout_s | nothing can reach the motors: stop commanding, tilts to 0, done (the px4-dds link hands the vehicle to PX4 instead of stopping its motors: no more OffboardControlMode nor ActuatorMotors, so PX4's offboard-loss failsafe takes over after its COM_OF_LOSS_T; then the watch) |
 | ATTITUDE_STALE | no ATTITUDE for autopilot.attitude_timeout_s | as HEARTBEAT_LOST |
-| OFFBOARD_LOST | the autopilot left offboard or disarmed after the link engaged it (``autopilot.offboard_lost``, the px4-dds link: VehicleStatus) | the autopilot flies now (PX4's own failsafe, on the motion capture the link forwards): stop commanding, sending nothing to its motors (not even a stop), tilts to 0, done |
+| OFFBOARD_LOST | the autopilot left offboard or disarmed after the link engaged it (``autopilot.offboard_lost``, the px4-dds link: VehicleStatus) | the autopilot flies now (PX4's own failsafe, on the motion capture the link forwards): stop commanding, sending nothing to its motors (not even a stop), tilts to 0, then the watch |
 | SERVO_ERROR | an error bit of servos.error_mask, or a failed read in more than servos.max_comm_failures cycles in a row | land: the reference descends from the current position, tilts keep being commanded |
 | CONTROLLER | an error status (TR_ERR_*) failsafe.controller_errors times in a row, or h <= 0 for failsafe.h_violation_s | land |
 
@@ -41,6 +42,23 @@ failsafe.ground_z_m with a vertical speed below LAND_VZ_M_S for LAND_CONFIRM_S i
 (``landed_confirmed``). A landing that cannot be confirmed (the reference reached the ground
 LAND_TIMEOUT_S ago, e.g. a blind landing whose motion capture never came back) stops the
 motors and ends ``landing unconfirmed``: ``landed_confirmed`` stays False.
+
+The watch (mode ``handed_over``): after a STOP_CAUSES failsafe on an autopilot that flies its own
+failsafe (``autopilot.flies_failsafe``: the px4-dds link once engaged; the MAVLink link has no
+such thing and ends at once, motors stopped) the loop goes on without commanding anything: each
+period it updates the links, forwards every new motion-capture sample to PX4's estimator (which
+PX4's failsafe needs for a position-controlled Land or Hold; without it PX4 degrades to
+Descend), logs a row (the measured columns; the commanded ones NaN: nothing was commanded) and
+judges the landing PX4 flies by the numbers of fly's own landings: fresh motion capture within
+LAND_Z_M of the ground with |vertical speed| <= LAND_VZ_M_S, fresh attitude tilted
+LANDED_TILT_RAD at most, for LAND_CONFIRM_S in a row -> ``landed_by_autopilot`` (the outcome
+FAILSAFE_LANDED). It gives up (``watch_bound_s``) when PX4 should long have landed from the
+height at the handover: PX4_OF_LOSS_T_S + PX4_FAIL_ACT_T_S + height / PX4_LAND_SPEED_M_S +
+LAND_CONFIRM_S + WATCH_MARGIN_S -> ``autopilot_landing_unconfirmed`` (CRASHED); a motion
+capture older than mocap.timeout_ms ends it too (MOCAP_STALE, CRASHED: nothing to confirm a
+landing with). Events: ``handover`` (cause, t, height_m, bound_s), ``autopilot_state`` at each
+change of the autopilot's mode and arming state the link reports (PX4's nav_state and
+arming_state), then one of those ends.
 
 Deadline policy (``run``): cycle k is due at start + k dt on the monotonic clock. A cycle that
 ends after the next deadline is an overrun: the next cycle starts at once if that deadline
@@ -82,6 +100,7 @@ from tiltmrac import kernels
 
 from ..core.gc_policy import paused_collector
 from ..core.geometry import SPIN_SIGNS
+from ..core.landing import LANDED_TILT_RAD, tilt_rad
 from ..core.realtime import raise_priority, restore_scheduling, scheduling
 from .config import ERROR_BITS
 from .flightlog import MODES
@@ -107,6 +126,16 @@ LAND_CONFIRM_S = 0.1
 #: A landing whose reference reached the ground this long ago without a measured touch-down
 #: stops the motors and ends unconfirmed (s).
 LAND_TIMEOUT_S = 3.0
+#: The watch's bound (module docstring) from PX4's defaults (PX4-Autopilot 1.15-1.17): COM_OF_LOSS_T,
+#: s without OffboardControlMode before PX4 acts on its loss (src/modules/commander/commander_params.c) ...
+PX4_OF_LOSS_T_S = 1.0
+#: ... COM_FAIL_ACT_T, s PX4 holds before its failsafe action (Land, Return) starts (same file) ...
+PX4_FAIL_ACT_T_S = 5.0
+#: ... MPC_LAND_SPEED, PX4's landing descent (m/s) below MPC_LAND_ALT2 (5 m; faster above it)
+#: (src/modules/mc_pos_control/multicopter_takeoff_land_params.c) ...
+PX4_LAND_SPEED_M_S = 0.7
+#: ... and s more for PX4's land detector, its estimator and the link's latencies.
+WATCH_MARGIN_S = 2.0
 #: Synchronized cycles: a new ATTITUDE within this share of a period before or after a cycle's
 #: deadline starts the cycle ...
 SYNC_WINDOW = 0.5
@@ -140,6 +169,14 @@ class TiltFeedback:
         return np.where(np.isfinite(self.alpha), self.alpha, fallback), self.rate.copy()
 
 
+def watch_bound_s(height_m: float) -> float:
+    """s the watch waits for PX4's failsafe landing from height_m (m above the ground) at the handover
+    (module docstring: PX4's defaults COM_OF_LOSS_T, COM_FAIL_ACT_T, MPC_LAND_SPEED, then the confirm
+    time and a margin)."""
+    return (PX4_OF_LOSS_T_S + PX4_FAIL_ACT_T_S + max(height_m, 0.0) / PX4_LAND_SPEED_M_S + LAND_CONFIRM_S
+            + WATCH_MARGIN_S)
+
+
 class Runner:
     """The loop of one flight; see the module docstring. Links are objects with the APIs of docs/flying.md."""
 
@@ -170,6 +207,10 @@ class Runner:
         self.ended_at = None                # monotonic time the loop ended (outcome judges the samples then)
         self.landing_from: tuple[float, np.ndarray] | None = None   # (t, position (3,)) where a landing began
         self.held_position = None           # position held by the blind landing
+        self.watch: dict | None = None      # the watch after a handover: cause, t, height_m, bound_s, end
+        self.autopilot_state = None         # the autopilot's state the watch saw last (its events)
+        self.sample_velocity = np.zeros(3)  # the watch's vertical-speed source: the newest samples' velocity
+        self.newest_sample: tuple[int, np.ndarray] | None = None
         self.T_cmd = np.full(4, params["m"] * params["g"] / 4.0)
         self.T_est = self.T_cmd.copy()       # the motors' thrust as the first-order model has it (N)
         self.alpha_cmd = np.zeros(4)
@@ -290,6 +331,8 @@ class Runner:
         row = self._base_row(now)
         if self.mode in ("armed", "flying", "landing") or (self.mode == "failsafe" and self.landing_from):
             self._control(now, row)
+        elif self.watch is not None:
+            self._row_measured(row)
         self.tilts.update(now, self.servos.poll_positions())      # after the commands: step 4 above
         self.recorder.append(row)
         self.last_cycle = now
@@ -302,7 +345,7 @@ class Runner:
                 self.autopilot.link_age(now))            # liveness: any accepted packet (autopilot.py)
 
     def _check_failsafes(self, now):
-        if self.mode in ("idle", "done"):
+        if self.mode in ("idle", "done", "handed_over"):      # the watch judges by its own rules
             return
         mocap_age, att_age, hb_age = self._ages(now)
         a = self.cfg["autopilot"]
@@ -312,7 +355,7 @@ class Runner:
             self._trip("ATTITUDE_STALE", now, age_s=att_age)
         elif getattr(self.autopilot, "offboard_lost", None):
             self._trip("OFFBOARD_LOST", now, why=self.autopilot.offboard_lost)
-        if self.mode == "done":
+        if self.mode in ("done", "handed_over"):
             return
         if mocap_age > self.cfg["mocap"]["timeout_ms"] * 1e-3:
             self._trip("MOCAP_STALE", now, age_s=mocap_age)
@@ -374,6 +417,8 @@ class Runner:
             self._begin_landing(now, failsafe=False)
         elif self.mode in ("landing", "failsafe") and self.landing_from is not None:
             self._judge_landing(now)
+        elif self.mode == "handed_over":
+            self._watch_step(now)
 
     def _judge_landing(self, now):
         """End a landing on a measured touch-down, or unconfirmed LAND_TIMEOUT_S after its
@@ -398,10 +443,102 @@ class Runner:
 
     def _finish(self, now, reason):
         """Stop the motors and the tilts, and end the flight (mode done) for ``reason``; after a
-        STOP_CAUSES failsafe an autopilot that can fly on its own is handed the vehicle instead."""
-        self._stop_actuators(handover=reason in STOP_CAUSES)
+        STOP_CAUSES failsafe an autopilot that can fly on its own is handed the vehicle instead,
+        and the watch begins."""
+        handover = reason in STOP_CAUSES
+        self._stop_actuators(handover=handover)
+        if handover and getattr(self.autopilot, "flies_failsafe", False):
+            self._begin_watch(now, reason)
+            return
+        self._end(now, reason)
+
+    def _end(self, now, reason, **info):
         self.end_reason = reason
-        self._set_mode("done", now, reason=reason)
+        self._set_mode("done", now, reason=reason, **info)
+
+    # ------------------------------------------------------------------ the watch (module docstring)
+    def _begin_watch(self, now, cause):
+        """Mode handed_over after the STOP_CAUSES failsafe ``cause``: the bound from the height now."""
+        height = max(float(self._position()[2]) - self.cfg["failsafe"]["ground_z_m"], 0.0)
+        bound = watch_bound_s(height)
+        self.watch = {"cause": cause, "t": now, "height_m": height, "bound_s": bound, "end": None}
+        self.land_ok_since = None
+        self.event("handover", cause=cause, t=self._t(now), height_m=round(height, 3), bound_s=round(bound, 2))
+        self._set_mode("handed_over", now, cause=cause)
+        self._note_autopilot_state(now)
+
+    def _watch_step(self, now):
+        """One period of the watch: the autopilot's state, then the motion capture's verdict."""
+        w = self.watch
+        assert w is not None                          # mode handed_over: the watch has begun
+        self._note_autopilot_state(now)
+        mc = self.mocap.latest
+        age = np.inf if mc is None else now - mc.t_recv
+        if age > self.cfg["mocap"]["timeout_ms"] * 1e-3:
+            self.failsafe |= FAILSAFE["MOCAP_STALE"]
+            self.event("failsafe", cause="MOCAP_STALE", t=self._t(now), mode=self.mode, age_s=age)
+            return self._end_watch(now, "mocap_stale", age_s=age)
+        self._track_velocity(mc)
+        if not self._at_rest_on_ground(now, mc):
+            self.land_ok_since = None
+        elif self.land_ok_since is None:
+            self.land_ok_since = now
+        if self.land_ok_since is not None and now - self.land_ok_since >= LAND_CONFIRM_S - 1e-9:
+            self.landed_confirmed = True
+            height = float(mc.position[2]) - self.cfg["failsafe"]["ground_z_m"]
+            return self._end_watch(now, "landed_by_autopilot", height_m=round(height, 3))
+        if now - w["t"] >= w["bound_s"]:
+            self._end_watch(now, "autopilot_landing_unconfirmed", bound_s=round(w["bound_s"], 2))
+
+    def _end_watch(self, now, end, **info):
+        """End the watch with ``end`` (its event, then mode done)."""
+        assert self.watch is not None
+        self.watch["end"] = end
+        self.event(end, t=self._t(now), after_s=round(now - self.watch["t"], 3), **info)
+        self._end(now, end)
+
+    def _at_rest_on_ground(self, now, mc):
+        """The measurements say on the ground: mocap z within LAND_Z_M of failsafe.ground_z_m, its
+        vertical speed within LAND_VZ_M_S, a fresh attitude tilted LANDED_TILT_RAD at most."""
+        att = self.autopilot.attitude
+        if att is None or now - att.t > self.cfg["autopilot"]["attitude_timeout_s"]:
+            return False
+        return (abs(float(mc.position[2]) - self.cfg["failsafe"]["ground_z_m"]) <= LAND_Z_M
+                and abs(float(self.sample_velocity[2])) <= LAND_VZ_M_S and tilt_rad(att.euler) <= LANDED_TILT_RAD)
+
+    def _track_velocity(self, mc):
+        """The velocity (3,) m/s of the newest motion-capture sample: its own when measured, else the
+        first difference from the sample before it (not from the last cycle's: a cycle without a new
+        sample would read 0)."""
+        if self.newest_sample is not None and mc.t_usec == self.newest_sample[0]:
+            return
+        pos = np.asarray(mc.position, float).copy()
+        v = np.asarray(mc.velocity, float)
+        if np.all(np.isfinite(v)):
+            self.sample_velocity = v.copy()
+        elif self.newest_sample is not None and mc.t_usec > self.newest_sample[0]:
+            self.sample_velocity = (pos - self.newest_sample[1]) / ((mc.t_usec - self.newest_sample[0]) * 1e-6)
+        self.newest_sample = (mc.t_usec, pos)
+
+    def _note_autopilot_state(self, now):
+        """An ``autopilot_state`` event when the state the link reports (``autopilot.vehicle_state``,
+        e.g. PX4's nav_state and arming_state) changed."""
+        state = getattr(self.autopilot, "vehicle_state", None)
+        if state is not None and state != self.autopilot_state:
+            self.event("autopilot_state", t=self._t(now), **state,
+                       was=None if self.autopilot_state is None else dict(self.autopilot_state))
+            self.autopilot_state = dict(state)
+
+    def _row_measured(self, row):
+        """A watch row: what was measured (mocap position and velocity, the autopilot's attitude);
+        the commanded and controller columns stay NaN: nothing was commanded."""
+        mc, att = self.mocap.latest, self.autopilot.attitude
+        pos = np.full(3, np.nan) if mc is None else np.asarray(mc.position, float)
+        euler = np.full(3, np.nan) if att is None else np.asarray(att.euler, float)
+        for i, a in enumerate(("x", "y", "z")):
+            row[f"q_{a}"], row[f"qdot_{a}"] = pos[i], self.sample_velocity[i]
+        for i, a in enumerate(("phi", "theta", "psi")):
+            row[f"q_{a}"] = euler[i]
 
     def _links_ready(self, now):
         mocap_age, att_age, hb_age = self._ages(now)
