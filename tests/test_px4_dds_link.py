@@ -286,7 +286,8 @@ def test_px4_servos_normalize_the_tilts_and_write_only_in_control(link):
 
 
 def fly_until_done(ap, px4, clock, at_150):
-    """The runner on the engaged link, 150 cycles, then at_150(px4), until the loop ends (2 s at most)."""
+    """The runner on the engaged link, 150 cycles, then at_150(px4), until the loop ends or hands the
+    vehicle to PX4 (2 s at most; the watch that follows: tests/test_runner_handover.py)."""
     cfg = load_fly_config(CONFIG)
     mocap, servos, rec = FakeMocap(), FakeServos(), Recorder()
     r = Runner(cfg, load(cfg[""]["mission"]), ap, mocap, servos, rec, log_event=rec.event)
@@ -295,7 +296,7 @@ def fly_until_done(ap, px4, clock, at_150):
             at_150(px4)
         px4.step(clock())
         r.cycle(clock())
-        if r.mode == "done":
+        if r.mode in ("done", "handed_over"):
             break
         clock.sleep(r.dt)
     return r, servos, rec
@@ -305,7 +306,8 @@ def test_the_runner_falls_to_offboard_lost_and_stops_commanding(link):
     ap, px4, clock = link
     engage(ap, px4, clock)
     r, servos, rec = fly_until_done(ap, px4, clock, lambda p: setattr(p, "nav_state", STATUS.NAVIGATION_STATE_AUTO_LOITER))
-    assert r.mode == "done" and r.failsafe == FAILSAFE["OFFBOARD_LOST"] and r.end_reason == "OFFBOARD_LOST"
+    assert r.mode == "handed_over" and r.failsafe == FAILSAFE["OFFBOARD_LOST"] and r.watch["cause"] == "OFFBOARD_LOST"
+    assert not ap.streaming                                         # no more OffboardControlMode either
     kinds = [info.get("cause") for kind, info in rec.events if kind == "failsafe"]
     assert kinds == ["OFFBOARD_LOST"]
     assert len(px4.got["vehicle_visual_odometry"]) >= 100          # the mocap went to PX4 every cycle
@@ -370,12 +372,12 @@ def test_rates_fall_back_to_vehicle_odometry(link):
 
 
 def test_a_silent_px4_is_handed_the_vehicle_not_a_motor_stop(link):
-    """A DDS stall (PX4 heard no more): ATTITUDE_STALE ends the loop, and the link stops streaming
+    """A DDS stall (PX4 heard no more): ATTITUDE_STALE hands the vehicle over, and the link stops streaming
     OffboardControlMode and writes nothing to the motors, so PX4's offboard-loss failsafe flies."""
     ap, px4, clock = link
     engage(ap, px4, clock)
     r, servos, rec = fly_until_done(ap, px4, clock, lambda p: setattr(p, "mute", True))
-    assert r.mode == "done" and r.end_reason == "ATTITUDE_STALE" and ap.handed_over and not ap.streaming
+    assert r.mode == "handed_over" and r.watch["cause"] == "ATTITUDE_STALE" and ap.handed_over and not ap.streaming
     px4.step(clock())                                                # what the last cycle wrote
     n_ocm, flown = len(px4.got["offboard_control_mode"]), [s for _, s in px4.got["actuator_motors"]]
     ap.update(clock())

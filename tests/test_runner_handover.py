@@ -176,6 +176,25 @@ def test_mocap_stale_in_the_watch_is_crashed(px4_link):
     assert code is ExitCode.CRASHED and "the motion capture went stale" in text
 
 
+def test_px4_disarming_in_the_air_is_a_fall_not_a_landing(px4_link):
+    """OFFBOARD_LOST "disarmed" at 1 m: the vehicle falls (free fall in the fake motion capture) and lies
+    on the ground, at rest and level: the watch saw it sink faster than a drop from LANDED_HEIGHT_M."""
+    ap, px4, clock = px4_link
+    mocap = FakeMocap()
+    mocap.velocity = np.full(3, np.nan)
+
+    def fall(r, px4, now):
+        if r.watch is not None:
+            t = now - r.watch["t"]
+            mocap.position = np.array([0.0, 0.0, max(HEIGHT_M - 0.5 * 9.81 * t * t, 0.0)])
+    r, rec, _ = fly(ap, px4, clock, 1.0, lambda p: setattr(p, "arming_state", STATUS.ARMING_STATE_DISARMED),
+                    fall, mocap)
+    assert event(rec, "handover")["cause"] == "OFFBOARD_LOST" and r.end_reason == "autopilot_touchdown_too_fast"
+    assert event(rec, "autopilot_touchdown_too_fast")["speed_m_s"] > 3.5       # sqrt(2 g 0.7 m) = 3.7 at 0.3 m
+    code, text = app.outcome(r)
+    assert code is ExitCode.CRASHED and "a fall, not a landing" in text
+
+
 def test_a_dds_stall_hands_over_and_px4_landing_after_it_is_failsafe_landed(px4_link):
     """PX4 silent for 0.5 s (ATTITUDE_STALE: the link hands over), then heard again while its failsafe lands."""
     ap, px4, clock = px4_link

@@ -236,6 +236,9 @@ def _watch_outcome(watch: dict, landed: bool, where: str) -> tuple[ExitCode, str
     handed = f"failsafe:{watch['cause']} handed the vehicle to PX4"
     if landed:
         return ExitCode.FAILSAFE_LANDED, f"{handed}; PX4's failsafe landed it ({where})"
+    if watch["end"] == "autopilot_touchdown_too_fast":
+        return ExitCode.CRASHED, (f"{handed}; PX4's failsafe: the vehicle reached the ground sinking at "
+                                  f"{watch['sink_m_s']:.2f} m/s, a fall, not a landing ({where})")
     if watch["end"] == "mocap_stale":
         return ExitCode.CRASHED, (f"{handed}; PX4's failsafe: the motion capture went stale, nothing to "
                                   f"confirm a landing with ({where})")

@@ -52,7 +52,9 @@ Descend), logs a row (the measured columns; the commanded ones NaN: nothing was 
 judges the landing PX4 flies by the numbers of fly's own landings: fresh motion capture within
 LAND_Z_M of the ground with |vertical speed| <= LAND_VZ_M_S, fresh attitude tilted
 LANDED_TILT_RAD at most, for LAND_CONFIRM_S in a row -> ``landed_by_autopilot`` (the outcome
-FAILSAFE_LANDED). It gives up (``watch_bound_s``) when PX4 should long have landed from the
+FAILSAFE_LANDED), unless it sank faster within LANDED_HEIGHT_M of the ground than a drop from that
+height (sqrt(2 g LANDED_HEIGHT_M), 2.4 m/s: the SITL's touchdown rule; e.g. PX4 disarmed in the
+air) -> ``autopilot_touchdown_too_fast`` (CRASHED). It gives up (``watch_bound_s``) when PX4 should long have landed from the
 height at the handover: PX4_OF_LOSS_T_S + PX4_FAIL_ACT_T_S + height / PX4_LAND_SPEED_M_S +
 LAND_CONFIRM_S + WATCH_MARGIN_S -> ``autopilot_landing_unconfirmed`` (CRASHED); a motion
 capture older than mocap.timeout_ms ends it too (MOCAP_STALE, CRASHED: nothing to confirm a
@@ -100,7 +102,7 @@ from tiltmrac import kernels
 
 from ..core.gc_policy import paused_collector
 from ..core.geometry import SPIN_SIGNS
-from ..core.landing import LANDED_TILT_RAD, tilt_rad
+from ..core.landing import LANDED_HEIGHT_M, LANDED_TILT_RAD, tilt_rad
 from ..core.realtime import raise_priority, restore_scheduling, scheduling
 from .config import ERROR_BITS
 from .flightlog import MODES
@@ -461,7 +463,8 @@ class Runner:
         """Mode handed_over after the STOP_CAUSES failsafe ``cause``: the bound from the height now."""
         height = max(float(self._position()[2]) - self.cfg["failsafe"]["ground_z_m"], 0.0)
         bound = watch_bound_s(height)
-        self.watch = {"cause": cause, "t": now, "height_m": height, "bound_s": bound, "end": None}
+        self.watch = {"cause": cause, "t": now, "height_m": height, "bound_s": bound, "end": None,
+                      "sink_m_s": 0.0}
         self.land_ok_since = None
         self.event("handover", cause=cause, t=self._t(now), height_m=round(height, 3), bound_s=round(bound, 2))
         self._set_mode("handed_over", now, cause=cause)
@@ -479,14 +482,21 @@ class Runner:
             self.event("failsafe", cause="MOCAP_STALE", t=self._t(now), mode=self.mode, age_s=age)
             return self._end_watch(now, "mocap_stale", age_s=age)
         self._track_velocity(mc)
+        height = float(mc.position[2]) - self.cfg["failsafe"]["ground_z_m"]
+        if height <= LANDED_HEIGHT_M:                  # the touchdown's speed: the fastest sink near the ground
+            w["sink_m_s"] = max(w["sink_m_s"], -float(self.sample_velocity[2]))
         if not self._at_rest_on_ground(now, mc):
             self.land_ok_since = None
         elif self.land_ok_since is None:
             self.land_ok_since = now
         if self.land_ok_since is not None and now - self.land_ok_since >= LAND_CONFIRM_S - 1e-9:
+            speed_max = math.sqrt(2.0 * self.params["g"] * LANDED_HEIGHT_M)
+            if w["sink_m_s"] > speed_max:              # on the ground, but it fell there (PX4 disarmed in the air)
+                return self._end_watch(now, "autopilot_touchdown_too_fast", speed_m_s=round(w["sink_m_s"], 2),
+                                       speed_max_m_s=round(speed_max, 2))
             self.landed_confirmed = True
-            height = float(mc.position[2]) - self.cfg["failsafe"]["ground_z_m"]
-            return self._end_watch(now, "landed_by_autopilot", height_m=round(height, 3))
+            return self._end_watch(now, "landed_by_autopilot", height_m=round(height, 3),
+                                   speed_m_s=round(w["sink_m_s"], 2))
         if now - w["t"] >= w["bound_s"]:
             self._end_watch(now, "autopilot_landing_unconfirmed", bound_s=round(w["bound_s"], 2))
 
