@@ -52,15 +52,16 @@ Descend), logs a row (the measured columns; the commanded ones NaN: nothing was 
 judges the landing PX4 flies by the numbers of fly's own landings: fresh motion capture within
 LAND_Z_M of the ground with |vertical speed| <= LAND_VZ_M_S, fresh attitude tilted
 LANDED_TILT_RAD at most, for LAND_CONFIRM_S in a row -> ``landed_by_autopilot`` (the outcome
-FAILSAFE_LANDED), unless it sank faster within LANDED_HEIGHT_M of the ground than a drop from that
-height (sqrt(2 g LANDED_HEIGHT_M), 2.4 m/s: the SITL's touchdown rule; e.g. PX4 disarmed in the
-air) -> ``autopilot_touchdown_too_fast`` (CRASHED). It gives up (``watch_bound_s``) when PX4 should long have landed from the
-height at the handover: PX4_OF_LOSS_T_S + PX4_FAIL_ACT_T_S + height / PX4_LAND_SPEED_M_S +
-LAND_CONFIRM_S + WATCH_MARGIN_S -> ``autopilot_landing_unconfirmed`` (CRASHED); a motion
-capture older than mocap.timeout_ms ends it too (MOCAP_STALE, CRASHED: nothing to confirm a
-landing with). Events: ``handover`` (cause, t, height_m, bound_s), ``autopilot_state`` at each
-change of the autopilot's mode and arming state the link reports (PX4's nav_state and
-arming_state), then one of those ends.
+FAILSAFE_LANDED), unless it sank faster within LANDED_HEIGHT_M of the ground than a drop from
+that height (sqrt(2 g LANDED_HEIGHT_M), 2.4 m/s: the SITL's touchdown rule; e.g. PX4 disarmed
+in the air) -> ``autopilot_touchdown_too_fast`` (CRASHED). It gives up (``watch_bound_s``)
+when PX4 should long have landed from the height at the handover: PX4_OF_LOSS_T_S +
+PX4_FAIL_ACT_T_S + height / PX4_LAND_SPEED_M_S + LAND_CONFIRM_S + WATCH_MARGIN_S ->
+``autopilot_landing_unconfirmed`` (CRASHED); a motion capture older than mocap.timeout_ms ends
+it too (``mocap_stale``, a MOCAP_STALE failsafe; CRASHED: nothing to confirm a landing with).
+Events: ``handover`` (cause, t, height_m, bound_s), ``autopilot_state`` at each change of the
+autopilot's mode and arming state the link reports (PX4's nav_state and arming_state), then
+the end's (t, after_s: s since the handover).
 
 Deadline policy (``run``): cycle k is due at start + k dt on the monotonic clock. A cycle that
 ends after the next deadline is an overrun: the next cycle starts at once if that deadline
