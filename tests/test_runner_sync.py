@@ -191,3 +191,29 @@ def test_commands_leave_before_the_servo_read_and_their_latency_is_logged():
     assert flying and all(order[i + 1] == "servo read" for i in flying)
     lat = np.array([row["command_latency_s"] for row in rec.rows if row["mode"] >= 1])
     assert np.all(np.isfinite(lat)) and np.all(lat < 0.001) and np.all(lat > 0.0004 - 1e-9)
+
+
+def test_the_links_housekeeping_follows_the_commands():
+    """The px4-dds link's OffboardControlMode write and its forwarding of the motion capture to PX4 (DDS
+    writes of 0.3-0.5 ms a cycle) and the 1 Hz HEARTBEAT go out after the cycle's thrusts and servo read,
+    so they add nothing to the command's latency; OffboardControlMode still goes out every cycle."""
+    r, (ap, mc, sv), rec = runner(duration_s=5.0)
+    clock = Clock()
+    r.clock, r.sleep = clock, clock.sleep
+    order = []
+    send, poll = ap.send_thrusts, sv.poll_positions
+
+    def sent(T):
+        order.append("thrusts")
+        return send(T)
+
+    def polled():
+        order.append("servo read")
+        return poll()
+    ap.send_thrusts, sv.poll_positions = sent, polled
+    ap.keep_alive = lambda now: order.append("offboard stream")
+    ap.send_mocap = lambda sample, now: order.append("mocap to px4")
+    r.run(0.2, priority=False)
+    flying = [i for i, o in enumerate(order) if o == "thrusts"]
+    assert flying and all(order[i + 1:i + 4] == ["servo read", "offboard stream", "mocap to px4"] for i in flying)
+    assert order.count("offboard stream") == len(rec.rows)

@@ -175,13 +175,18 @@ class Px4DdsAutopilot:
         return math.inf if self.last_heard is None else now - self.last_heard
 
     def update(self, now: float) -> None:
-        """Take every new sample (receive time now, s) and keep OffboardControlMode streaming."""
+        """Take every new sample (receive time now, s)."""
         for name, reader in self.readers.items():
             samples = dds.take(reader)
             if samples:
                 self.last_heard = now
             for s in samples:
                 getattr(self, f"_on_{name}")(now, s)
+
+    def keep_alive(self, now: float) -> None:
+        """Keep OffboardControlMode streaming (one per loop period, from ``engage`` on, until a
+        handover; now in s): PX4's offboard signal. The loop calls it after its commands, so the
+        write never delays a cycle's thrusts (runner.py, ``_housekeeping``)."""
         if self.streaming and (self._last_stream is None or now - self._last_stream >= 0.9 * self.stream_period_s):
             self._write("offboard_control_mode", timestamp=wall_us(), direct_actuator=True)
             self._last_stream = now
@@ -280,6 +285,7 @@ class Px4DdsAutopilot:
         while True:
             now = self.clock()
             self.update(now)
+            self.keep_alive(now)
             pump(now)
             if done(now):
                 return
@@ -316,6 +322,7 @@ class Px4DdsAutopilot:
         while True:
             now = self.clock()
             self.update(now)
+            self.keep_alive(now)
             pump(now)
             for ack in self._take_acks(command):
                 if ack.result != in_progress:

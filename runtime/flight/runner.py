@@ -323,11 +323,6 @@ class Runner:
         """One control cycle at monotonic time now (s)."""
         self.autopilot.update(now)
         self.mocap.update(now)
-        if hasattr(self.autopilot, "send_mocap"):           # the px4-dds link feeds PX4's estimator
-            self.autopilot.send_mocap(self.mocap.latest, now)
-        if now >= self.next_heartbeat and hasattr(self.autopilot, "send_heartbeat"):
-            self.autopilot.send_heartbeat()             # the companion's own 1 Hz HEARTBEAT
-            self.next_heartbeat = now + 1.0
         self._count_fresh_mocap(now)
         self._check_failsafes(now)
         self._advance_mode(now)
@@ -337,8 +332,23 @@ class Runner:
         elif self.watch is not None:
             self._row_measured(row)
         self.tilts.update(now, self.servos.poll_positions())      # after the commands: step 4 above
+        self._housekeeping(now)
         self.recorder.append(row)
         self.last_cycle = now
+
+    def _housekeeping(self, now: float) -> None:
+        """What the autopilot link sends besides the commands, after them, so that it adds nothing to a
+        command's latency: the px4-dds link's OffboardControlMode stream and its forwarding of the
+        motion capture to PX4's estimator (0.3-0.5 ms of DDS writes a cycle; before the commands they
+        had the DDS flights' thrusts leave 2.0-2.8 ms after the cycle's start against MAVLink's 1.3),
+        and the companion's own 1 Hz HEARTBEAT."""
+        if hasattr(self.autopilot, "keep_alive"):
+            self.autopilot.keep_alive(now)
+        if hasattr(self.autopilot, "send_mocap"):           # the px4-dds link feeds PX4's estimator
+            self.autopilot.send_mocap(self.mocap.latest, now)
+        if now >= self.next_heartbeat and hasattr(self.autopilot, "send_heartbeat"):
+            self.autopilot.send_heartbeat()
+            self.next_heartbeat = now + 1.0
 
     # ------------------------------------------------------------------ failsafes and modes
     def _ages(self, now):
