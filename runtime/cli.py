@@ -8,7 +8,7 @@
     tiltmrac campaign SCENARIO --n N --law LAW [--law LAW ...] --vary KEY=DIST [...] --seed S
                       [--scheduler local | tcp://HOST:PORT] [--workers W] --out DIR [--set ...]
     tiltmrac sitl SCENARIO [--duration S] [--autopilot URL | px4-dds] [--mocap URL] [--servo-link PATH]
-                  [--px4-version V] [--dds-domain N] [--com-of-loss-t S] [--tilts ax12|px4]
+                  [--px4-version V] [--dds-domain N] [--com-of-loss-t S] [--state-rate-hz HZ] [--tilts ax12|px4]
                   [--truth FILE] [--fault KIND@T[:ARG] ...] [--set ...]
 
 ``simulate`` flies one scenario (``runtime/sim/flight.py``) and writes DIR/log.parquet,
@@ -172,6 +172,9 @@ def _parser():
     v.add_argument("--dds-domain", type=int, metavar="N", help="px4-dds: the DDS domain id (default: the link's)")
     v.add_argument("--com-of-loss-t", type=float, metavar="S",
                    help="px4-dds: PX4's COM_OF_LOSS_T, s without OffboardControlMode before offboard is lost (1.0)")
+    v.add_argument("--state-rate-hz", type=float, metavar="HZ",
+                   help="px4-dds: the rate_limit a firmware build sets on vehicle_attitude, vehicle_angular_velocity "
+                        "and vehicle_odometry (default PX4's 100 Hz cap; at most 150)")
     v.add_argument("--tilts", default="ax12", metavar="SOURCE",
                    help="the tilts' goals: ax12 (the AX-12A bus, default) or px4 (ActuatorServos via px4-dds)")
     v.add_argument("--fault", action="append", default=[], metavar="KIND@T[:ARG]",
@@ -321,7 +324,8 @@ def _sitl(args):
         for text in args.fault:
             app.parse_fault(text)
         app.check_faults(args.fault, args.autopilot)
-        dds = {"px4_version": args.px4_version, "dds_domain": args.dds_domain, "com_of_loss_t": args.com_of_loss_t}
+        dds = {"px4_version": args.px4_version, "dds_domain": args.dds_domain, "com_of_loss_t": args.com_of_loss_t,
+               "state_rate_hz": args.state_rate_hz}
         app.check_dds_options(args.autopilot, **dds)
         app.check_tilts(args.tilts, args.autopilot)
     except ValueError as err:

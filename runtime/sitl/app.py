@@ -97,17 +97,19 @@ def check_faults(faults, autopilot: str) -> None:
             raise ValueError(f"--fault {kind}: a MAVLink fault; with --autopilot {PX4_DDS} use offboard-loss or dds-stall")
 
 
-def check_dds_options(autopilot: str, px4_version=None, dds_domain=None, com_of_loss_t=None) -> None:
+def check_dds_options(autopilot: str, px4_version=None, dds_domain=None, com_of_loss_t=None,
+                      state_rate_hz=None) -> None:
     """Raise ValueError (one line) for a px4-dds option that is wrong, or given without px4-dds."""
     given = [n for n, v in (("--px4-version", px4_version), ("--dds-domain", dds_domain),
-                            ("--com-of-loss-t", com_of_loss_t)) if v is not None]
+                            ("--com-of-loss-t", com_of_loss_t), ("--state-rate-hz", state_rate_hz))
+             if v is not None]
     if autopilot != PX4_DDS:
         if given:
             raise ValueError(f"{given[0]}: only with --autopilot {PX4_DDS} (the autopilot is {autopilot!r})")
         return
     from .px4_dds import check_options
 
-    check_options(px4_version, dds_domain, com_of_loss_t)
+    check_options(px4_version, dds_domain, com_of_loss_t, state_rate_hz)
 
 
 def check_tilts(tilts: str, autopilot: str) -> None:
@@ -209,12 +211,13 @@ class _GatedGround:
 
 def run(scenario_path, *, overrides=(), duration=None, autopilot_url=DEFAULTS["autopilot"],
         mocap_url=DEFAULTS["mocap"], servo_link=DEFAULTS["servo_link"], truth=None, faults=(),
-        signing_key=None, px4_version=None, dds_domain=None, com_of_loss_t=None, tilts=TILTS[0],
+        signing_key=None, px4_version=None, dds_domain=None, com_of_loss_t=None, state_rate_hz=None,
+        tilts=TILTS[0],
         print_fn=print) -> dict:
     """Run the SITL vehicle; returns a summary (periods, failure, faults applied).
 
-    autopilot_url: a MAVLink URL, or PX4_DDS for the virtual PX4 on uXRCE-DDS (px4_version, dds_domain
-    and com_of_loss_t apply to it; None: the link's defaults, runtime/sitl/px4_dds.py). tilts: where
+    autopilot_url: a MAVLink URL, or PX4_DDS for the virtual PX4 on uXRCE-DDS (px4_version, dds_domain,
+    com_of_loss_t and state_rate_hz apply to it; None: the link's defaults, runtime/sitl/px4_dds.py). tilts: where
     the plant's servo goals come from, "ax12" (the AX-12A bus on the pty) or "px4" (ActuatorServos
     through the virtual PX4, the companion's ``[servos] link = "px4"``).
     """
@@ -233,7 +236,7 @@ def run(scenario_path, *, overrides=(), duration=None, autopilot_url=DEFAULTS["a
         g = params["g"]                                       # m/s^2, for the touchdown speed
     key = load_signing_key(signing_key) if signing_key else None
     autopilot, ap_close, ap_line = _open_autopilot(autopilot_url, key, open_link, px4_version, dds_domain,
-                                                   com_of_loss_t)
+                                                   com_of_loss_t, state_rate_hz)
     closers = [ap_close]
     try:
         gs_link = open_link(mocap_url, source_system=GROUND_ID[0], source_component=GROUND_ID[1],
@@ -268,7 +271,7 @@ def run(scenario_path, *, overrides=(), duration=None, autopilot_url=DEFAULTS["a
                 pass
 
 
-def _open_autopilot(url, key, open_link, px4_version, dds_domain, com_of_loss_t):
+def _open_autopilot(url, key, open_link, px4_version, dds_domain, com_of_loss_t, state_rate_hz=None):
     """(the virtual autopilot, its close(), a line that says where it is or None) for a MAVLink URL or PX4_DDS."""
     if url != PX4_DDS:
         from ..link.mavlink_link import parse_url
@@ -281,7 +284,8 @@ def _open_autopilot(url, key, open_link, px4_version, dds_domain, com_of_loss_t)
             f"sitl: autopilot's serial port at {end.path}" if end.mode == "pty" else None)
     from .px4_dds import VirtualPx4
 
-    px4 = VirtualPx4.open(px4_version=px4_version, domain=dds_domain, com_of_loss_t=com_of_loss_t)
+    px4 = VirtualPx4.open(px4_version=px4_version, domain=dds_domain, com_of_loss_t=com_of_loss_t,
+                          state_rate_hz=state_rate_hz)
     return px4, px4.close, f"sitl: autopilot {px4.describe()}"
 
 

@@ -51,10 +51,20 @@ STATUS_PERIOD_S = 0.5
 #: TimesyncStatus: published at each session sync, every second (uxrce_dds_client.cpp)
 TIMESYNC_PERIOD_S = 1.0
 _U64 = 1 << 64
+#: Hz: the fastest the SITL can publish (one sample per vehicle period, runtime/sitl/vehicle.py's rate)
+MAX_STATE_RATE_HZ = 150.0
 
 
-def publish_interval_s(topic: str, px4_version: str) -> float:
-    """The least time (s) between two samples PX4 ``px4_version`` publishes on /fmu/out ``topic``."""
+#: The /fmu/out topics that carry the vehicle's state (attitude and rates): a firmware built with
+#: ``rate_limit`` on them in dds_topics.yaml publishes them faster than PX4's default (--state-rate-hz)
+STATE_TOPICS = ("vehicle_attitude", "vehicle_angular_velocity", "vehicle_odometry")
+
+
+def publish_interval_s(topic: str, px4_version: str, state_rate_hz: float | None = None) -> float:
+    """The least time (s) between two samples PX4 ``px4_version`` publishes on /fmu/out ``topic``;
+    state_rate_hz: the rate_limit (Hz) a firmware build sets on STATE_TOPICS (None: the release's)."""
+    if state_rate_hz is not None and topic in STATE_TOPICS:
+        return 1.0 / state_rate_hz
     return RATE_LIMITED_PERIOD_S.get(px4_version, {}).get(topic, dds.PX4_DEFAULT_OUT_PERIOD_S)
 
 
@@ -63,11 +73,15 @@ class VirtualPx4:
 
     com_of_loss_t: COM_OF_LOSS_T (s). clock: the monotonic clock the vehicle passes as ``now``;
     epoch: the agent host's clock (s since 1970). angular_velocity: publish VehicleAngularVelocity.
+    state_rate_hz: the rate_limit (Hz) of STATE_TOPICS in the firmware's dds_topics.yaml (None: the
+    release's default, 100 Hz).
     """
 
     def __init__(self, px4_version: str, domain: int, com_of_loss_t: float = COM_OF_LOSS_T_S,
-                 clock=time.monotonic, epoch=time.time, angular_velocity: bool = True):
+                 clock=time.monotonic, epoch=time.time, angular_velocity: bool = True,
+                 state_rate_hz: float | None = None):
         self.version, self.domain = px4_version, int(domain)
+        self.state_rate_hz = state_rate_hz
         self.t_first_output = None               # hrt s when PX4 first passed ActuatorMotors on
         self.types = MESSAGES[px4_version]
         self.commander = Commander(com_of_loss_t)
@@ -95,17 +109,18 @@ class VirtualPx4:
         self.land_detector = lambda: True        # () -> whether the vehicle is on the ground (set by sitl)
 
     @classmethod
-    def open(cls, px4_version=None, domain=None, com_of_loss_t=None, **kw) -> "VirtualPx4":
+    def open(cls, px4_version=None, domain=None, com_of_loss_t=None, state_rate_hz=None, **kw) -> "VirtualPx4":
         """A VirtualPx4 with the defaults for what is None (DEFAULT_PX4_VERSION, DEFAULT_DOMAIN, PX4's
         COM_OF_LOSS_T), on the loopback DDS configuration (runtime/link/dds.py)."""
-        check_options(px4_version, domain, com_of_loss_t)
+        check_options(px4_version, domain, com_of_loss_t, state_rate_hz)
         return cls(px4_version or DEFAULT_PX4_VERSION, DEFAULT_DOMAIN if domain is None else domain,
-                   COM_OF_LOSS_T_S if com_of_loss_t is None else com_of_loss_t, **kw)
+                   COM_OF_LOSS_T_S if com_of_loss_t is None else com_of_loss_t, state_rate_hz=state_rate_hz, **kw)
 
     def describe(self) -> str:
         """One line: what this virtual PX4 speaks, and where."""
+        rate = publish_interval_s("vehicle_attitude", self.version, self.state_rate_hz)
         return (f"PX4 {self.version} on uXRCE-DDS topics, domain {self.domain}, "
-                f"COM_OF_LOSS_T {self.commander.com_of_loss_t:g} s")
+                f"COM_OF_LOSS_T {self.commander.com_of_loss_t:g} s, attitude at {1.0 / rate:g} Hz")
 
     def summary(self) -> dict:
         """The run's facts for sitl's final line: the offboard transitions (t: s on PX4's clock, and
@@ -214,7 +229,7 @@ class VirtualPx4:
 
     def _due(self, topic: str, t: float, period: float | None = None) -> bool:
         """Whether ``topic`` may be published at t: PX4's interval (dds.py), or ``period`` if longer."""
-        interval = max(publish_interval_s(topic, self.version), period or 0.0)
+        interval = max(publish_interval_s(topic, self.version, self.state_rate_hz), period or 0.0)
         nxt = self._next.get(topic, -math.inf)
         if t < nxt:
             return False
@@ -291,9 +306,9 @@ class VirtualPx4:
             self.position = (t, np.asarray(s.position, float), np.asarray(s.velocity, float))
 
 
-def check_options(px4_version=None, domain=None, com_of_loss_t=None) -> None:
-    """Raise ValueError (one line naming the option) for a px4_version, DDS domain or COM_OF_LOSS_T
-    the virtual PX4 cannot take; None is the default and always fine."""
+def check_options(px4_version=None, domain=None, com_of_loss_t=None, state_rate_hz=None) -> None:
+    """Raise ValueError (one line naming the option) for a px4_version, DDS domain, COM_OF_LOSS_T or
+    state rate the virtual PX4 cannot take; None is the default and always fine."""
     for option, value, check in (("--px4-version", px4_version, dds.check_version),
                                  ("--dds-domain", domain, dds.check_domain)):
         if value is not None:
@@ -303,3 +318,6 @@ def check_options(px4_version=None, domain=None, com_of_loss_t=None) -> None:
                 raise ValueError(f"{option} {value!r}: {err}") from None
     if com_of_loss_t is not None and not (math.isfinite(com_of_loss_t) and com_of_loss_t > 0):
         raise ValueError(f"--com-of-loss-t {com_of_loss_t!r}: must be a positive number of seconds")
+    if state_rate_hz is not None and not (math.isfinite(state_rate_hz) and 0 < state_rate_hz <= MAX_STATE_RATE_HZ):
+        raise ValueError(f"--state-rate-hz {state_rate_hz!r}: must be a rate in (0, {MAX_STATE_RATE_HZ:g}] Hz "
+                         "(the SITL publishes from its own 150 Hz periods)")
