@@ -9,9 +9,10 @@ import math
 import numpy as np
 import pytest
 
-from tiltmrac.runtime.link.px4_msgs import (MAV_MODE_FLAG_CUSTOM_MODE_ENABLED, PX4_CUSTOM_MAIN_MODE_OFFBOARD,
-                                            VehicleCommand as VC, VehicleCommandAck as ACK,
-                                            VehicleStatus as VS)
+from tiltmrac.runtime.link.px4_msgs import MAV_MODE_FLAG_CUSTOM_MODE_ENABLED, PX4_CUSTOM_MAIN_MODE_OFFBOARD
+from tiltmrac.runtime.link.px4_msgs import VehicleCommand as VC
+from tiltmrac.runtime.link.px4_msgs import VehicleCommandAck as ACK
+from tiltmrac.runtime.link.px4_msgs import VehicleStatus as VS
 from tiltmrac.runtime.sitl.px4_commander import COM_OF_LOSS_T_S, FORCE_MAGIC, Commander
 
 ARM = dict(command=VC.VEHICLE_CMD_COMPONENT_ARM_DISARM, param1=1.0, target_system=1, target_component=1,
@@ -164,6 +165,7 @@ def test_disarm_stops_the_motors_and_events_name_the_transitions():
 import time  # noqa: E402
 
 from cyclonedds.sub import InvalidSample  # noqa: E402
+
 from tiltmrac.runtime.link import dds  # noqa: E402
 from tiltmrac.runtime.link.px4_msgs import MESSAGES  # noqa: E402
 from tiltmrac.runtime.sitl.px4_dds import VirtualPx4, publish_interval_s  # noqa: E402
@@ -421,6 +423,7 @@ def test_tilts_through_px4_reach_the_plant_as_the_companions_px4servos_writes_th
     from tiltmrac.runtime.sitl.vehicle import ZERO_TICKS
     vp, co = pair
     import warnings
+
     from tiltmrac.runtime.mission.scenario import load
     with warnings.catch_warnings():
         warnings.simplefilter("ignore")

@@ -14,10 +14,12 @@ import time
 
 import numpy as np
 import pytest
-
 from test_sitl_px4_dds import PERIOD_S, Companion
+
 from tiltmrac.runtime.core.exit_codes import ExitCode
-from tiltmrac.runtime.link.px4_msgs import PX4_CUSTOM_MAIN_MODE_OFFBOARD, VehicleCommand as VC, VehicleStatus as VS
+from tiltmrac.runtime.link.px4_msgs import PX4_CUSTOM_MAIN_MODE_OFFBOARD
+from tiltmrac.runtime.link.px4_msgs import VehicleCommand as VC
+from tiltmrac.runtime.link.px4_msgs import VehicleStatus as VS
 from tiltmrac.runtime.sitl.px4_dds import DEFAULT_PX4_VERSION
 
 SCENARIO = "scenarios/paper_cart.toml"

@@ -33,6 +33,9 @@ import math
 import sys
 import time
 import warnings
+from collections.abc import Callable, Sequence
+from pathlib import Path
+from typing import Any
 
 import numpy as np
 
@@ -62,7 +65,7 @@ GROUND_Z_M = 0.0
 AFTER_TOUCHDOWN_S = 2.0
 
 
-def parse_fault(text: str):
+def parse_fault(text: str) -> tuple[str, float, str | None]:
     """'kind@t[:arg]' -> (kind, t s, arg str or None); raises ValueError naming the text.
 
     dds-stall takes a positive duration (s); offboard-loss and autopilot-close take no argument.
@@ -86,7 +89,7 @@ def parse_fault(text: str):
     return kind, float(t), arg or None
 
 
-def check_faults(faults, autopilot: str) -> None:
+def check_faults(faults: Sequence[str | tuple], autopilot: str) -> None:
     """Raise ValueError naming the first fault that the chosen autopilot cannot have."""
     dds = autopilot == PX4_DDS
     for f in faults:
@@ -97,7 +100,8 @@ def check_faults(faults, autopilot: str) -> None:
             raise ValueError(f"--fault {kind}: a MAVLink fault; with --autopilot {PX4_DDS} use offboard-loss or dds-stall")
 
 
-def check_dds_options(autopilot: str, px4_version=None, dds_domain=None, com_of_loss_t=None) -> None:
+def check_dds_options(autopilot: str, px4_version: str | None = None, dds_domain: int | None = None,
+                      com_of_loss_t: float | None = None) -> None:
     """Raise ValueError (one line) for a px4-dds option that is wrong, or given without px4-dds."""
     given = [n for n, v in (("--px4-version", px4_version), ("--dds-domain", dds_domain),
                             ("--com-of-loss-t", com_of_loss_t)) if v is not None]
@@ -148,11 +152,11 @@ class _Px4Tilts:
 class Faults:
     """Scheduled faults applied to the virtual devices as the vehicle's clock passes them."""
 
-    def __init__(self, faults, vehicle, autopilot, ground, servos):
+    def __init__(self, faults: Sequence[tuple], vehicle: Any, autopilot: Any, ground: Any, servos: Any) -> None:
         self.todo = sorted(faults, key=lambda f: f[1])
         self.vehicle, self.autopilot, self.ground, self.servos = vehicle, autopilot, ground, servos
         self.mocap_off_until = -1.0
-        self.log = []
+        self.log: list[dict] = []
 
     def apply(self, t: float) -> None:
         while self.todo and self.todo[0][1] <= t:
@@ -207,10 +211,12 @@ class _GatedGround:
             self.ground.send(now, t_usec, position, velocity)
 
 
-def run(scenario_path, *, overrides=(), duration=None, autopilot_url=DEFAULTS["autopilot"],
-        mocap_url=DEFAULTS["mocap"], servo_link=DEFAULTS["servo_link"], truth=None, faults=(),
-        signing_key=None, px4_version=None, dds_domain=None, com_of_loss_t=None, tilts=TILTS[0],
-        print_fn=print) -> dict:
+def run(scenario_path: str | Path, *, overrides: Sequence[str] = (), duration: float | None = None,
+        autopilot_url: str = DEFAULTS["autopilot"], mocap_url: str = DEFAULTS["mocap"],
+        servo_link: str | None = DEFAULTS["servo_link"], truth: str | Path | None = None,
+        faults: Sequence[str | tuple] = (), signing_key: str | Path | None = None, px4_version: str | None = None,
+        dds_domain: int | None = None, com_of_loss_t: float | None = None, tilts: str = TILTS[0],
+        print_fn: Callable[..., None] = print) -> dict:
     """Run the SITL vehicle; returns a summary (periods, failure, faults applied).
 
     autopilot_url: a MAVLink URL, or PX4_DDS for the virtual PX4 on uXRCE-DDS (px4_version, dds_domain
@@ -268,7 +274,8 @@ def run(scenario_path, *, overrides=(), duration=None, autopilot_url=DEFAULTS["a
                 pass
 
 
-def _open_autopilot(url, key, open_link, px4_version, dds_domain, com_of_loss_t):
+def _open_autopilot(url: str, key: bytes | None, open_link: Callable[..., Any], px4_version: str | None,
+                    dds_domain: int | None, com_of_loss_t: float | None) -> tuple[Any, Callable[[], None], str | None]:
     """(the virtual autopilot, its close(), a line that says where it is or None) for a MAVLink URL or PX4_DDS."""
     if url != PX4_DDS:
         from ..link.mavlink_link import parse_url
@@ -289,7 +296,7 @@ def _loop(vehicle, plan, duration, g):
     """Real-time periods of the vehicle with the fault plan until duration (s) or touchdown (the
     vehicle's own clock, which catches up late wake-ups: runtime/sitl/vehicle.py); returns
     (periods run, the verdict: outcome, failure and, at touchdown, its speed and tilt)."""
-    verdict = {}
+    verdict: dict[str, Any] = {}
     landed_at = []                                # vehicle.t of a landing's touchdown
 
     def faults():
@@ -312,7 +319,7 @@ def _loop(vehicle, plan, duration, g):
     return k, verdict or {"outcome": "flying" if vehicle.started else "held", "failure": None}
 
 
-def touchdown(vehicle, g) -> dict | None:
+def touchdown(vehicle: Any, g: float) -> dict | None:
     """None while the vehicle flies (or is held); at touchdown or divergence the verdict (module docstring)."""
     if vehicle.flight.failure is not None:
         return {"outcome": "crashed", "failure": f"the plant {vehicle.flight.failure}"}
@@ -330,7 +337,7 @@ def touchdown(vehicle, g) -> dict | None:
                        f"tilted {math.degrees(tilt):.0f} deg (<= {math.degrees(LANDED_TILT_RAD):.0f})"}
 
 
-def exit_code(summary) -> ExitCode:
+def exit_code(summary: dict) -> ExitCode:
     """The ExitCode of a run's summary: CRASHED when it records a failure, else OK."""
     return ExitCode.CRASHED if summary["failure"] is not None else ExitCode.OK
 

@@ -48,11 +48,18 @@ from __future__ import annotations
 import collections
 import math
 from dataclasses import dataclass
+from typing import Any
 
 import numpy as np
+from numpy.typing import ArrayLike
 
-from ..link.px4_msgs import (MAV_MODE_FLAG_CUSTOM_MODE_ENABLED, PX4_CUSTOM_MAIN_MODE_OFFBOARD,
-                             VehicleCommand, VehicleCommandAck, VehicleStatus)
+from ..link.px4_msgs import (
+    MAV_MODE_FLAG_CUSTOM_MODE_ENABLED,
+    PX4_CUSTOM_MAIN_MODE_OFFBOARD,
+    VehicleCommand,
+    VehicleCommandAck,
+    VehicleStatus,
+)
 
 #: PX4's default COM_OF_LOSS_T (s): the offboard signal is lost when OffboardControlMode is older
 COM_OF_LOSS_T_S = 1.0
@@ -66,7 +73,10 @@ POSITION_TIMEOUT_S = 1.0
 #: the motors a quadrotor's ActuatorMotors drives (control[0:4])
 N_MOTORS = 4
 
-_VS, _VC, _ACK = VehicleStatus, VehicleCommand, VehicleCommandAck
+#: VehicleStatus as the companion's link sees it (runtime/link/dds.py's message_type: Any): its .msg
+#: constants are set from one table on both releases' classes (px4_msgs.py), which mypy cannot follow
+_VS: Any = VehicleStatus
+_VC, _ACK = VehicleCommand, VehicleCommandAck
 #: PX4's nav_state at boot: the user-intended mode starts as Hold (UserModeIntention.hpp)
 BOOT_NAV_STATE = _VS.NAVIGATION_STATE_AUTO_LOITER
 
@@ -97,10 +107,10 @@ class Commander:
         self.nav_state = BOOT_NAV_STATE          # what PX4 runs (the failsafe may override the intention)
         self.failsafe = False
         self.mode_t = 0.0                        # s, when nav_state last changed
-        self._ocm = None                         # (t received, flags dict) of the newest OffboardControlMode
-        self._motors = None                      # (4,) the newest ActuatorMotors' control[0:4]
-        self._output = None                      # (4,) what the motors run, None before the first acted-on command
-        self._servos = None                      # (4,) the tilt servos' goals in [-1, 1], None before the first
+        self._ocm: tuple[float, dict[str, bool]] | None = None   # (t received, flags dict) of the newest OffboardControlMode
+        self._motors: np.ndarray | None = None   # (4,) the newest ActuatorMotors' control[0:4]
+        self._output: np.ndarray | None = None   # (4,) what the motors run, None before the first acted-on command
+        self._servos: np.ndarray | None = None   # (4,) the tilt servos' goals in [-1, 1], None before the first
         self._position_t = -math.inf             # s, the newest vehicle_visual_odometry sample
         self.visual_odometry = 0                 # samples received
         self._landed = True                      # the land detector's verdict, for a disarm (set_landed)
@@ -108,12 +118,12 @@ class Commander:
         self.dropped: collections.Counter = collections.Counter()   # reason -> count
 
     # ------------------------------------------------------------------ inputs
-    def on_offboard_control_mode(self, t: float, **flags) -> None:
+    def on_offboard_control_mode(self, t: float, **flags: bool) -> None:
         """An OffboardControlMode received at t: its boolean flags (position, ..., direct_actuator)."""
         self._ocm = (float(t), {k: bool(v) for k, v in flags.items()})
         self.update(t)
 
-    def on_actuator_motors(self, t: float, control) -> None:
+    def on_actuator_motors(self, t: float, control: ArrayLike) -> None:
         """An ActuatorMotors received at t: control (>= 4,) normalized thrusts, NaN = disarmed."""
         self.update(t)
         reason = self._actuator_block(t)
@@ -122,7 +132,7 @@ class Commander:
             return
         self._motors = np.asarray(control, float)[:N_MOTORS].copy()
 
-    def on_actuator_servos(self, t: float, control) -> None:
+    def on_actuator_servos(self, t: float, control: ArrayLike) -> None:
         """An ActuatorServos received at t: control (>= 4,) normalized tilts in [-1, 1], NaN = disarmed.
 
         Acted on as ActuatorMotors are (armed, offboard, direct_actuator); a NaN servo keeps its last goal.
@@ -217,7 +227,7 @@ class Commander:
             return "motors_not_armed"
         if self.nav_state != _VS.NAVIGATION_STATE_OFFBOARD:
             return "motors_not_offboard"
-        if not self._ocm[1].get("direct_actuator", False):
+        if self._ocm is None or not self._ocm[1].get("direct_actuator", False):
             return "motors_not_direct_actuator"
         return None
 

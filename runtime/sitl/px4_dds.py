@@ -29,14 +29,17 @@ from __future__ import annotations
 import collections
 import math
 import time
+from collections.abc import Callable
+from typing import Any
 
 import numpy as np
 from cyclonedds.sub import InvalidSample
+from numpy.typing import ArrayLike
 
 from ..link import dds
 from ..link.frames import attitude_to_px4
 from ..link.px4_msgs import MESSAGES, VERSIONS
-from .px4_commander import COM_OF_LOSS_T_S, Commander, N_MOTORS
+from .px4_commander import COM_OF_LOSS_T_S, N_MOTORS, Commander
 
 #: PX4's UXRCE_DDS_DOM_ID default: the DDS domain the client's agent joins
 DEFAULT_DOMAIN = 0
@@ -68,7 +71,7 @@ class VirtualPx4:
     def __init__(self, px4_version: str, domain: int, com_of_loss_t: float = COM_OF_LOSS_T_S,
                  clock=time.monotonic, epoch=time.time, angular_velocity: bool = True):
         self.version, self.domain = px4_version, int(domain)
-        self.t_first_output = None               # hrt s when PX4 first passed ActuatorMotors on
+        self.t_first_output: float | None = None  # hrt s when PX4 first passed ActuatorMotors on
         self.types = MESSAGES[px4_version]
         self.commander = Commander(com_of_loss_t)
         self.t_boot, self.epoch = clock(), epoch
@@ -84,18 +87,19 @@ class VirtualPx4:
         except Exception:
             self.participant.close()
             raise
-        self._next = {}                          # topic -> s (hrt) of its next publication
-        self._last_status = None                 # (armed, nav_state, failsafe) last published
+        self._next: dict[str, float] = {}        # topic -> s (hrt) of its next publication
+        self._last_status: tuple[bool, int, bool] | None = None   # (armed, nav_state, failsafe) last published
         self._status_t = -math.inf               # hrt s of that publication
         self.received: collections.Counter = collections.Counter()      # topic -> samples taken
         self.published: collections.Counter = collections.Counter()     # topic -> samples written
-        self.position = None                     # the newest visual odometry: (t, position (3,), velocity (3,)) NED
+        self.position: tuple[float, np.ndarray, np.ndarray] | None = None   # the newest visual odometry: (t, position (3,), velocity (3,)) NED
         self.stalled_until = -math.inf           # hrt s: no DDS traffic either way before it
-        self.deaf_to = set()                     # topics the vehicle no longer hears (offboard-loss)
-        self.land_detector = lambda: True        # () -> whether the vehicle is on the ground (set by sitl)
+        self.deaf_to: set[str] = set()           # topics the vehicle no longer hears (offboard-loss)
+        self.land_detector: Callable[[], bool] = lambda: True   # () -> whether the vehicle is on the ground (set by sitl)
 
     @classmethod
-    def open(cls, px4_version=None, domain=None, com_of_loss_t=None, **kw) -> "VirtualPx4":
+    def open(cls, px4_version: str | None = None, domain: int | None = None, com_of_loss_t: float | None = None,
+             **kw: Any) -> VirtualPx4:
         """A VirtualPx4 with the defaults for what is None (DEFAULT_PX4_VERSION, DEFAULT_DOMAIN, PX4's
         COM_OF_LOSS_T), on the loopback DDS configuration (runtime/link/dds.py)."""
         check_options(px4_version, domain, com_of_loss_t)
@@ -156,7 +160,7 @@ class VirtualPx4:
             self.t_first_output = t
         return out, 0.0
 
-    def send_state(self, now: float, euler, omega) -> None:
+    def send_state(self, now: float, euler: ArrayLike, omega: ArrayLike) -> None:
         """Publish PX4's state of tiltmrac's euler (3,) rad and omega (3,) rad/s, each topic on its schedule."""
         t = self.hrt(now)
         if t < self.stalled_until:
@@ -291,11 +295,13 @@ class VirtualPx4:
             self.position = (t, np.asarray(s.position, float), np.asarray(s.velocity, float))
 
 
-def check_options(px4_version=None, domain=None, com_of_loss_t=None) -> None:
+def check_options(px4_version: str | None = None, domain: int | None = None,
+                  com_of_loss_t: float | None = None) -> None:
     """Raise ValueError (one line naming the option) for a px4_version, DDS domain or COM_OF_LOSS_T
     the virtual PX4 cannot take; None is the default and always fine."""
-    for option, value, check in (("--px4-version", px4_version, dds.check_version),
-                                 ("--dds-domain", domain, dds.check_domain)):
+    checks: tuple[tuple[str, Any, Callable[[Any], Any]], ...] = (
+        ("--px4-version", px4_version, dds.check_version), ("--dds-domain", domain, dds.check_domain))
+    for option, value, check in checks:
         if value is not None:
             try:
                 check(value)
