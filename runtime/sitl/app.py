@@ -255,6 +255,7 @@ def run(scenario_path: str | Path, *, overrides: Sequence[str] = (), duration: f
         vehicle = SitlVehicle(scenario, autopilot, ground, tilt_source)
         if autopilot_url == PX4_DDS:              # PX4's land detector: on the stand, or at rest after touchdown
             autopilot.land_detector = lambda: not vehicle.started or vehicle.resting is not None
+            _let_px4_fly(autopilot, vehicle, scenario)
         plan = Faults(plan_faults, vehicle, autopilot, ground, servos)
         vehicle.ground = _GatedGround(ground, plan, vehicle)
         periods, verdict = _loop(vehicle, plan, scenario.duration_s if duration is None else duration, g)
@@ -272,6 +273,17 @@ def run(scenario_path: str | Path, *, overrides: Sequence[str] = (), duration: f
                 close()
             except Exception:
                 pass
+
+
+def _let_px4_fly(px4: Any, vehicle: Any, scenario: Any) -> None:
+    """The virtual PX4 flies the vehicle itself in its own modes: the stand-in for its controllers and its
+    land detector on the plant's truth (runtime/sitl/px4_flight.py), the resting state after touchdown."""
+    from .px4_flight import LandDetector, Px4Flight
+
+    def plant() -> dict:
+        return vehicle.flight.state if vehicle.resting is None else vehicle.resting
+
+    px4.fly_with(Px4Flight(scenario, vehicle.T_max), LandDetector(GROUND_Z_M), plant)
 
 
 def _open_autopilot(url: str, key: bytes | None, open_link: Callable[..., Any], px4_version: str | None,
@@ -304,12 +316,19 @@ def _loop(vehicle, plan, duration, g):
             plan.apply(plan.mission_time())
 
     def ended():
+        px4_flies = getattr(vehicle.autopilot, "flies_itself", False)     # the virtual PX4 in a mode of its own
         if not verdict:
             verdict.update(touchdown(vehicle, g) or {})
+            if verdict and px4_flies:
+                from .px4_commander import mode_name  # (DDS only: cyclonedds is the link's dependency)
+
+                verdict["flown_by"] = f"PX4 {mode_name(vehicle.autopilot.commander.nav_state)}"
             if verdict.get("outcome") == "landed":
                 vehicle.rest_on_ground(GROUND_Z_M)
                 landed_at.append(vehicle.t)
         if landed_at:
+            if px4_flies:                           # until its land detector disarms it, then as after any landing
+                landed_at[0] = vehicle.t
             return vehicle.t - landed_at[0] >= AFTER_TOUCHDOWN_S
         return bool(verdict)
 

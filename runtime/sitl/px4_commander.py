@@ -34,14 +34,23 @@ values and publishes what it reports. What it models, each from PX4-Autopilot's 
   while armed, in offboard, with the newest OffboardControlMode's direct_actuator set; PX4 holds
   the last values (ActuatorMotors has no timeout of its own: COM_OF_LOSS_T on the stream is the
   timeout). NaN is a disarmed motor (stopped: zero thrust); values are clipped to [0, 1]
-  (non-reversible motors). Outside that, PX4's own controllers would fly the vehicle, which the
-  SITL does not model: its motors idle (zero thrust), the SitlVehicle's failsafe. ActuatorServos
+  (non-reversible motors). Outside that the motors idle (zero thrust) here, except while PX4 flies
+  the vehicle itself (``flies_itself``: armed in AUTO_LAND, DESCEND or AUTO_LOITER), where the
+  virtual PX4 (runtime/sitl/px4_dds.py) runs its stand-in for PX4's multicopter controllers
+  (runtime/sitl/px4_flight.py). **PX4's own controllers are modelled by the paper's PD baseline
+  with the tilts locked at 0, on the plant's truth: the SITL shows that a failsafe landing is
+  possible and what the companion sees; it does not predict how PX4's cascaded PID, tuned for
+  this airframe, would fly it.** ActuatorServos
   (tilt servos on PX4's outputs) pass under the same conditions; a NaN servo, or one PX4 no longer
   passes on, keeps its last goal (the SITL's choice: PX4 would output its disarmed value or run
   its own allocation).
 
-Not modelled: RC, auto-disarm (COM_DISARM_PRFLT, COM_DISARM_LAND), PX4's estimator and position
-controller, preflight checks other than the mode's.
+- **Auto-disarm after a landing** (Commander.cpp, COM_DISARM_LAND, default 2 s): the land
+  detector's verdict (``on_land_detector``) held that long disarms; nav_state stays the mode
+  PX4 landed in (VehicleStatus: ARMING_STATE_DISARMED, AUTO_LAND), the motors idle.
+
+Not modelled: RC, the auto-disarm before takeoff (COM_DISARM_PRFLT), PX4's estimator (the
+stand-in flies on the plant's truth), preflight checks other than the mode's.
 """
 from __future__ import annotations
 
@@ -79,6 +88,16 @@ _VS: Any = VehicleStatus
 _VC, _ACK = VehicleCommand, VehicleCommandAck
 #: PX4's nav_state at boot: the user-intended mode starts as Hold (UserModeIntention.hpp)
 BOOT_NAV_STATE = _VS.NAVIGATION_STATE_AUTO_LOITER
+#: the modes PX4 flies itself, with its own multicopter controllers (the SITL's stand-in for them:
+#: runtime/sitl/px4_flight.py); RTL is not among them here, it needs a global position
+PX4_FLOWN_MODES = (_VS.NAVIGATION_STATE_AUTO_LAND, _VS.NAVIGATION_STATE_DESCEND, _VS.NAVIGATION_STATE_AUTO_LOITER)
+#: of those, the ones that hold a position and need PX4's local position estimate (DESCEND: attitude only)
+POSITION_MODES = (_VS.NAVIGATION_STATE_AUTO_LOITER, _VS.NAVIGATION_STATE_AUTO_LAND)
+#: of those, the ones that descend until the land detector says landed
+DESCENT_MODES = (_VS.NAVIGATION_STATE_AUTO_LAND, _VS.NAVIGATION_STATE_DESCEND)
+#: PX4's default COM_DISARM_LAND (s): commander disarms this long after the land detector says landed
+#: (commander_params.c; Commander.cpp's auto-disarm)
+COM_DISARM_LAND_S = 2.0
 
 
 @dataclass
@@ -114,6 +133,7 @@ class Commander:
         self._position_t = -math.inf             # s, the newest vehicle_visual_odometry sample
         self.visual_odometry = 0                 # samples received
         self._landed = True                      # the land detector's verdict, for a disarm (set_landed)
+        self._landed_since: float | None = None  # s: PX4's land detector has said landed since (on_land_detector)
         self.events: list[dict] = []             # {"t", "event", ...}: arming and offboard transitions
         self.dropped: collections.Counter = collections.Counter()   # reason -> count
 
@@ -194,7 +214,7 @@ class Commander:
         """The mode requirements the SITL models (module docstring)."""
         if nav_state == _VS.NAVIGATION_STATE_OFFBOARD:
             return self.offboard_available(t)
-        if nav_state in (_VS.NAVIGATION_STATE_AUTO_LOITER, _VS.NAVIGATION_STATE_AUTO_LAND):
+        if nav_state in POSITION_MODES:
             return self.has_position(t)
         return nav_state == _VS.NAVIGATION_STATE_DESCEND      # attitude only; Return needs a global position
 
@@ -210,6 +230,23 @@ class Commander:
             self._set_nav(t, mode, True, f"offboard signal lost: no OffboardControlMode for "
                                          f"{self.com_of_loss_t:g} s (COM_OF_LOSS_T); failsafe {_MODE_NAMES[mode]}")
 
+    def flies_itself(self) -> bool:
+        """Whether PX4 flies the vehicle with its own controllers now: armed in one of PX4_FLOWN_MODES."""
+        return self.armed and self.nav_state in PX4_FLOWN_MODES
+
+    def on_land_detector(self, t: float, landed: bool) -> None:
+        """PX4's land detector's verdict at t (runtime/sitl/px4_flight.py); landed for COM_DISARM_LAND_S
+        disarms (Commander.cpp's auto-disarm). The mode PX4 landed in stays: it becomes the user
+        intention, so VehicleStatus reports DISARMED in AUTO_LAND, not a return to offboard."""
+        self._landed_since = (t if self._landed_since is None else self._landed_since) if landed else None
+        if not (self.armed and self._landed_since is not None and t - self._landed_since >= COM_DISARM_LAND_S):
+            return
+        self.armed = False
+        self.user_mode = self.nav_state
+        self._event(t, "disarmed", forced=False, why=f"auto-disarm: landed for {COM_DISARM_LAND_S:g} s "
+                                                     f"(COM_DISARM_LAND) in {_MODE_NAMES[self.nav_state]}")
+        self.update(t)
+
     def motor_output(self, t: float) -> np.ndarray | None:
         """The motors' normalized commands (4,) in [0, 1] at t, or None before PX4 first acted on ActuatorMotors."""
         self.update(t)
@@ -217,7 +254,7 @@ class Commander:
             n = np.nan_to_num(self._motors, nan=0.0)            # NaN: the disarmed value, motor stopped
             self._output = np.clip(n, 0.0, 1.0)
         elif self._output is not None:
-            self._output = np.zeros(N_MOTORS)                    # PX4 flies (not modelled) or disarmed: idle
+            self._output = np.zeros(N_MOTORS)                    # disarmed, or PX4 flies (flies_itself): idle here
         return None if self._output is None else self._output.copy()
 
     # ------------------------------------------------------------------ internals
@@ -300,3 +337,8 @@ class Commander:
 #: the nav_state names of the modes above, for events and summaries
 _MODE_NAMES = {getattr(_VS, k): k.removeprefix("NAVIGATION_STATE_") for k in dir(_VS)
                if k.startswith("NAVIGATION_STATE_")}
+
+
+def mode_name(nav_state: int) -> str:
+    """The name of a nav_state ("AUTO_LAND"), or its number as text for one VehicleStatus.msg does not name."""
+    return _MODE_NAMES.get(nav_state, str(nav_state))

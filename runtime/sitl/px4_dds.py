@@ -39,7 +39,8 @@ from numpy.typing import ArrayLike
 from ..link import dds
 from ..link.frames import attitude_to_px4
 from ..link.px4_msgs import MESSAGES, VERSIONS
-from .px4_commander import COM_OF_LOSS_T_S, N_MOTORS, Commander
+from .px4_commander import COM_OF_LOSS_T_S, N_MOTORS, Commander, mode_name
+from .px4_flight import LandDetector, Px4Flight
 
 #: PX4's UXRCE_DDS_DOM_ID default: the DDS domain the client's agent joins
 DEFAULT_DOMAIN = 0
@@ -95,6 +96,10 @@ class VirtualPx4:
         self.position: tuple[float, np.ndarray, np.ndarray] | None = None   # the newest visual odometry: (t, position (3,), velocity (3,)) NED
         self.stalled_until = -math.inf           # hrt s: no DDS traffic either way before it
         self.deaf_to: set[str] = set()           # topics the vehicle no longer hears (offboard-loss)
+        self.flight: Px4Flight | None = None     # PX4's own controllers' stand-in (fly_with), None: motors idle
+        self.detector: LandDetector | None = None   # PX4's land detector on the plant's truth (fly_with)
+        self.plant: Callable[[], dict] | None = None   # () -> the plant's truth state (fly_with)
+        self.flight_cpu = {"steps": 0, "total_s": 0.0, "max_s": 0.0}   # the stand-in's compute per period
         self.land_detector: Callable[[], bool] = lambda: True   # () -> whether the vehicle is on the ground (set by sitl)
 
     @classmethod
@@ -105,6 +110,17 @@ class VirtualPx4:
         check_options(px4_version, domain, com_of_loss_t)
         return cls(px4_version or DEFAULT_PX4_VERSION, DEFAULT_DOMAIN if domain is None else domain,
                    COM_OF_LOSS_T_S if com_of_loss_t is None else com_of_loss_t, **kw)
+
+    def fly_with(self, flight: Px4Flight, detector: LandDetector, plant: Callable[[], dict]) -> None:
+        """Let PX4 fly the vehicle itself in its own modes (runtime/sitl/px4_flight.py): flight stands in
+        for its controllers, detector is its land detector, both on plant() (the plant's truth state:
+        q (6,), u (6,), alpha, alpha_dot, T (4,))."""
+        self.flight, self.detector, self.plant = flight, detector, plant
+
+    @property
+    def flies_itself(self) -> bool:
+        """Whether PX4 flies the vehicle with its own controllers now (the commander's flies_itself)."""
+        return self.flight is not None and self.commander.flies_itself()
 
     def describe(self) -> str:
         """One line: what this virtual PX4 speaks, and where."""
@@ -120,7 +136,21 @@ class VirtualPx4:
         return {"px4_version": self.version, "domain": self.domain, "com_of_loss_t": self.commander.com_of_loss_t,
                 "armed": self.armed, "nav_state": int(self.commander.nav_state), "events": events,
                 "received": dict(self.received), "published": dict(self.published), "dropped": dict(self.dropped),
-                "visual_odometry": self.commander.visual_odometry}
+                "visual_odometry": self.commander.visual_odometry, "own_flight": self._own_flight_summary()}
+
+    def _own_flight_summary(self) -> dict | None:
+        """What PX4's stand-in flew (engagements with t_mission: s since PX4 first passed thrust on,
+        and the nav_state's name), and its compute per period (us)."""
+        if self.flight is None:
+            return None
+        t0, out = self.t_first_output, self.flight.summary()
+        out["engagements"] = [{**e, "nav_state": mode_name(e["nav_state"]),
+                               "t_mission": None if t0 is None else round(e["t"] - t0, 3)}
+                              for e in out["engagements"]]
+        c = self.flight_cpu
+        out["cpu_mean_us"] = round(1e6 * c["total_s"] / c["steps"], 1) if c["steps"] else None
+        out["cpu_max_us"] = round(1e6 * c["max_s"], 1)
+        return out
 
     @staticmethod
     def _topics(direction, angular_velocity):
@@ -149,16 +179,39 @@ class VirtualPx4:
     def latest_controls(self, now: float) -> tuple[np.ndarray | None, float]:
         """Take every DDS sample; (the motors' normalized commands (4,) in [0, 1], 0 s) or (None, inf)
         before PX4 first passed the companion's ActuatorMotors on. PX4 drives its outputs every cycle,
-        so the output is never stale: COM_OF_LOSS_T is the timeout, and the failsafe idles the motors."""
+        so the output is never stale: COM_OF_LOSS_T is the timeout. In a mode PX4 flies itself (after
+        PX4 passed thrust on: a vehicle in flight) the stand-in's commands (fly_with); disarmed, idle."""
         t = self.hrt(now)
         self.commander.set_landed(self.land_detector())
         self._take(t)
+        state = None if self.plant is None else self.plant()
+        if state is not None and self.detector is not None:
+            q, u = state["q"], state["u"]
+            self.commander.on_land_detector(t, self.detector.update(t, float(q[2]), float(u[2])))
         out = self.commander.motor_output(t)
         if out is None:
             return None, math.inf
         if self.t_first_output is None:
             self.t_first_output = t
+        if self.flight is not None and state is not None:
+            out = self._own_flight(t, out, state)
         return out, 0.0
+
+    def _own_flight(self, t: float, out: np.ndarray, state: dict) -> np.ndarray:
+        """The stand-in's commands (4,) while PX4 flies itself, else out (the stand-in released)."""
+        assert self.flight is not None
+        c = self.commander
+        if not c.flies_itself():
+            self.flight.release()
+            return out
+        t_cpu = time.perf_counter()
+        n = self.flight.step(t, c.nav_state, c.has_position(t), state)
+        dt = time.perf_counter() - t_cpu
+        cpu = self.flight_cpu
+        cpu["steps"] += 1
+        cpu["total_s"] += dt
+        cpu["max_s"] = max(cpu["max_s"], dt)
+        return n
 
     def send_state(self, now: float, euler: ArrayLike, omega: ArrayLike) -> None:
         """Publish PX4's state of tiltmrac's euler (3,) rad and omega (3,) rad/s, each topic on its schedule."""
