@@ -69,10 +69,22 @@ def test_the_readme_mission_flies_over_dds_and_ends_disarmed(tmp_path, dds_domai
     assert px4["visual_odometry"] > 0                                          # the mocap reached PX4
 
 
-@pytest.mark.parametrize("fault,cause", [("offboard-loss@6", "OFFBOARD_LOST"), ("dds-stall@6:0.5", "ATTITUDE_STALE")])
-def test_a_dds_fault_ends_in_its_failsafe(tmp_path, dds_domain, fault, cause):
+@pytest.mark.parametrize("fault,cause,px4_flies", [("offboard-loss@6", "OFFBOARD_LOST", "AUTO_LAND"),
+                                                   ("dds-stall@6:0.5", "ATTITUDE_STALE", None)])
+def test_a_dds_fault_ends_in_its_failsafe(tmp_path, dds_domain, fault, cause, px4_flies):
+    """Each fault ends in fly's failsafe. After offboard-loss PX4 flies its own failsafe (AUTO_LAND: fly
+    forwarded the mocap) with the stand-in for its controllers; after the stall fly's own failsafe stops
+    the motors while its OffboardControlMode stream still runs, PX4 passes that stop on, and whether it
+    takes over (COM_OF_LOSS_T after fly's stream ends) before the vehicle is down depends on when fly
+    exits. Either way the SITL vehicle crashes: the stand-in, the paper's PD baseline with the tilts
+    locked, does not hold this vehicle (docs/sitl-px4-dds.md)."""
     summary, events, sitl = fly_dds(tmp_path, dds_domain, duration=15.0, faults=[fault], mission_s=10.0)
     failsafes = [e["cause"] for e in events if e["kind"] == "failsafe"]
     assert failsafes == [cause] and summary["outcome"] == ExitCode.CRASHED.name   # the loop ended: control lost
     done = [e for e in events if e["kind"] == "mode" and e["new"] == "done"]
     assert done and done[0]["reason"] == cause
+    own = sitl["px4"]["own_flight"]
+    if px4_flies:
+        assert own["engagements"][0]["nav_state"] == px4_flies and own["steps"] > 50, own
+        assert sitl["flown_by"] in ("PX4 AUTO_LAND", "PX4 DESCEND"), sitl    # DESCEND once fly's mocap ends
+    assert own["law"] == "pd" and own["alloc"] == "locked" and sitl["outcome"] == "crashed"

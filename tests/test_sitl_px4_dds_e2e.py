@@ -80,9 +80,11 @@ def _events(summary, name):
     return [e for e in summary["px4"]["events"] if e["event"] == name]
 
 
-def test_offboard_loss_fault_ends_in_pxs_failsafe_with_the_motors_idle(tmp_path, dds_domain):
+def test_offboard_loss_fault_ends_in_pxs_failsafe_flown_by_pxs_stand_in(tmp_path, dds_domain):
     """offboard-loss@0.2: COM_OF_LOSS_T later PX4 leaves offboard for Descend (no visual odometry), says so
-    in VehicleStatus, and the motors run down although the companion keeps sending the hover thrust."""
+    in VehicleStatus, and flies Descend itself (the stand-in for its controllers, runtime/sitl/px4_flight.py)
+    although the companion keeps sending the hover thrust: the motors do not idle. The paper's PD baseline
+    with the tilts locked does not hold this vehicle (docs/sitl-px4-dds.md): it crashes, flown by PX4."""
     summary, code, truth, co = fly_sitl(tmp_path, dds_domain, ["offboard-loss@0.2"])
     left = _events(summary, "left offboard")
     assert len(left) == 1 and "COM_OF_LOSS_T" in left[0]["why"] and left[0]["nav_state"] == "DESCEND"
@@ -91,14 +93,20 @@ def test_offboard_loss_fault_ends_in_pxs_failsafe_with_the_motors_idle(tmp_path,
         [(s.arming_state, s.nav_state, s.failsafe) for _, s in co.got["vehicle_status"]]
     t, T = truth["t"], truth["T"]
     assert np.all(T[t < 0.45] > 4.5)                               # the hover thrust until the loss
-    assert np.all(T[t > left[0]["t_mission"] + 0.3] < 0.5)         # idle after it (the motors' lag)
+    after = T[(t > left[0]["t_mission"] + 0.1) & (t < left[0]["t_mission"] + 0.4)]
+    assert after.size and np.all(after.sum(axis=1) > 10.0)       # PX4 flies: no run-down to idle (< 2 N)
     assert summary["px4"]["dropped"]["offboard_control_mode_not_heard"] > 0
-    assert summary["outcome"] == "crashed" and code == ExitCode.CRASHED   # a vehicle whose motors idle falls
+    own = summary["px4"]["own_flight"]
+    assert [e["nav_state"] for e in own["engagements"]] == ["DESCEND"] and own["law"] == "pd"
+    assert abs(own["engagements"][0]["t_mission"] - left[0]["t_mission"]) <= 0.05 and own["steps"] > 20
+    assert summary["flown_by"] == "PX4 DESCEND" and own["non_finite"] == 0
+    assert summary["outcome"] == "crashed" and code == ExitCode.CRASHED   # the stand-in's result (docstring)
 
 
 def test_dds_stall_fault_loses_offboard_and_regains_it(tmp_path, dds_domain):
     """dds-stall@0.2:0.5: no attitude reaches the companion for the stall, PX4 loses offboard COM_OF_LOSS_T
-    after the last stream it heard, and the companion's stream brings offboard (and the thrust) back."""
+    after the last stream it heard and flies Descend itself meanwhile, and the companion's stream brings
+    offboard (and its thrust) back."""
     summary, code, truth, co = fly_sitl(tmp_path, dds_domain, ["dds-stall@0.2:0.5"])
     left, back = _events(summary, "left offboard"), _events(summary, "entered offboard")[1:]
     assert len(left) == 1 and len(back) == 1 and "regained" in back[0]["why"]
@@ -108,7 +116,11 @@ def test_dds_stall_fault_loses_offboard_and_regains_it(tmp_path, dds_domain):
     assert np.diff(rx).max() >= 0.45                               # the stall, seen by the companion
     assert summary["px4"]["dropped"]["dds_stalled"] > 30
     t, T = truth["t"], truth["T"]
-    assert T[(t > left[0]["t_mission"] + 0.1) & (t < back[0]["t_mission"])].min() < 4.0    # running down
+    own = summary["px4"]["own_flight"]
+    assert [e["nav_state"] for e in own["engagements"]] == ["DESCEND"]      # PX4 flew the gap itself
+    assert abs(own["engagements"][0]["t_mission"] - left[0]["t_mission"]) <= 0.05
+    gap = back[0]["t_mission"] - left[0]["t_mission"]
+    assert abs(own["steps"] - gap * 150) <= 10                              # and no longer once back
     assert T[(t > back[0]["t_mission"] + 0.3) & (t < back[0]["t_mission"] + 0.4)].min() > 4.5   # back up
 
 
@@ -161,10 +173,16 @@ def test_fly_over_px4_dds_flies_an_8_s_mission_and_lands(tmp_path, dds_domain, t
 
 def test_fly_over_px4_dds_offboard_loss_ends_in_pxs_land_failsafe(tmp_path, dds_domain):
     """offboard-loss@3: COM_OF_LOSS_T later PX4 leaves offboard for Land (fly forwards the mocap as visual
-    odometry, so PX4 has a local position); the SITL's motors idle and the vehicle falls; fly sees it."""
+    odometry, so PX4 has a local position) and flies it itself (the stand-in for its controllers); fly
+    sees offboard lost. The paper's PD baseline with the tilts locked does not hold the vehicle: it
+    crashes, flown by PX4 (docs/sitl-px4-dds.md)."""
     summary, sitl_code, fly_code, fly_says = fly_over_dds(tmp_path, dds_domain, 8.0, ["offboard-loss@3"])
     left = [e for e in summary["px4"]["events"] if e["event"] == "left offboard"]
     assert len(left) == 1 and left[0]["nav_state"] == "AUTO_LAND" and "COM_OF_LOSS_T" in left[0]["why"]
     assert 3.0 + 0.9 <= left[0]["t_mission"] <= 3.0 + 1.2, left
     assert "OFFBOARD_LOST" in fly_says and fly_code != ExitCode.OK, fly_says
+    own = summary["px4"]["own_flight"]
+    assert own["engagements"][0]["nav_state"] == "AUTO_LAND", own
+    assert abs(own["engagements"][0]["t_mission"] - left[0]["t_mission"]) <= 0.05
+    assert summary["flown_by"].startswith("PX4 ") and own["steps"] > 50
     assert summary["outcome"] == "crashed" and sitl_code == ExitCode.CRASHED
