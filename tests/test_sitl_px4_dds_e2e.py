@@ -20,7 +20,9 @@ from tiltmrac.runtime.core.exit_codes import ExitCode
 from tiltmrac.runtime.link.px4_msgs import PX4_CUSTOM_MAIN_MODE_OFFBOARD
 from tiltmrac.runtime.link.px4_msgs import VehicleCommand as VC
 from tiltmrac.runtime.link.px4_msgs import VehicleStatus as VS
+from tiltmrac.runtime.sitl.px4_commander import COM_DISARM_LAND_S
 from tiltmrac.runtime.sitl.px4_dds import DEFAULT_PX4_VERSION
+from tiltmrac.runtime.sitl.px4_flight import LNDMC_TRIG_TIME_S
 
 SCENARIO = "scenarios/paper_cart.toml"
 #: the hover command of the scenario: T_max n^2 = the weight's share, 5 N of 10 N per motor
@@ -34,8 +36,9 @@ def free_port():
         return s.getsockname()[1]
 
 
-def fly_sitl(tmp_path, domain, faults, duration=3.0):
-    """Run sitl with the faults while the scripted companion flies; (summary, exit code, truth, companion's log)."""
+def fly_sitl(tmp_path, domain, faults, duration=3.0, sets=()):
+    """Run sitl with the faults (and the scenario's overrides sets) while the scripted companion flies;
+    (summary, exit code, truth, companion's log)."""
     mocap = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)           # the mocap's port, never read
     mocap.bind(("127.0.0.1", 0))
     truth = tmp_path / "truth.npz"
@@ -45,6 +48,8 @@ def fly_sitl(tmp_path, domain, faults, duration=3.0):
            "--truth", str(truth)]
     for f in faults:
         cmd += ["--fault", f]
+    for kv in sets:
+        cmd += ["--set", kv]
     proc = subprocess.Popen(cmd, stdin=subprocess.DEVNULL, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
     co = Companion(domain, DEFAULT_PX4_VERSION)
     try:
@@ -122,6 +127,28 @@ def test_dds_stall_fault_loses_offboard_and_regains_it(tmp_path, dds_domain):
     gap = back[0]["t_mission"] - left[0]["t_mission"]
     assert abs(own["steps"] - gap * 150) <= 10                              # and no longer once back
     assert T[(t > back[0]["t_mission"] + 0.3) & (t < back[0]["t_mission"] + 0.4)].min() > 4.5   # back up
+
+
+def test_px4s_own_landing_disarms_on_the_ground_and_the_companion_sees_it(tmp_path, dds_domain):
+    """The landing chain end to end, on a stand-in that can fly: with the controller's rotor terms removed
+    (controller.J ~ 0, which decision D-24 shows keeps the locked mode in the air; the SITL's plant is
+    unchanged) PX4 flies Descend from the offboard loss to the ground, its land detector and
+    COM_DISARM_LAND disarm it, VehicleStatus says DISARMED in DESCEND, the motors idle, and sitl reports a
+    landing flown by PX4. This checks the mechanism, not the stand-in's fidelity (docs/sitl-px4-dds.md)."""
+    summary, code, truth, co = fly_sitl(tmp_path, dds_domain, ["offboard-loss@0"], duration=9.0,
+                                        sets=["controller.J=[1e-10, 1e-10, 1e-10]", "initial.q=[0, 0, 0.5, 0, 0, 0]"])
+    assert summary["outcome"] == "landed" and code == ExitCode.OK, summary
+    assert summary["flown_by"] == "PX4 DESCEND" and summary["touchdown_tilt_deg"] < 30.0
+    px4 = summary["px4"]
+    disarm = _events(summary, "disarmed")
+    assert len(disarm) == 1 and "COM_DISARM_LAND" in disarm[0]["why"] and not px4["armed"], px4["events"]
+    seen = [(s.arming_state, s.nav_state) for _, s in co.got["vehicle_status"]]
+    assert (VS.ARMING_STATE_DISARMED, VS.NAVIGATION_STATE_DESCEND) in seen and seen[-1][0] == VS.ARMING_STATE_DISARMED
+    handover = px4["own_flight"]["engagements"][0]["t_mission"]
+    t, T, q = truth["t"], truth["T"], truth["q"]
+    descent = (t > handover + 0.5) & (q[:, 2] > 0.2)
+    assert descent.any() and np.all(T[descent].sum(axis=1) > 10.0)          # flown, not falling on idle motors
+    assert disarm[0]["t_mission"] - handover >= LNDMC_TRIG_TIME_S + COM_DISARM_LAND_S   # after touchdown
 
 
 # ---------------------------------------------------------------------- with tiltmrac fly over px4-dds
