@@ -40,11 +40,9 @@ values and publishes what it reports. What it models, each from PX4-Autopilot's 
   (runtime/sitl/px4_flight.py). **PX4's own controllers are modelled by the paper's PD baseline
   with the tilts locked at 0, on the plant's truth: the SITL shows that a failsafe landing is
   possible and what the companion sees; it does not predict how PX4's cascaded PID, tuned for
-  this airframe, would fly it.** ActuatorServos
-  (tilt servos on PX4's outputs) pass under the same conditions; a NaN servo, or one PX4 no longer
-  passes on, keeps its last goal (the SITL's choice: PX4 would output its disarmed value or run
-  its own allocation).
-
+  this airframe, would fly it.** ActuatorServos (tilt servos on PX4's outputs) pass under the
+  same conditions; a NaN servo, or one PX4 no longer passes on, keeps its last goal (the SITL's
+  choice: PX4 would output its disarmed value or run its own allocation).
 - **Auto-disarm after a landing** (Commander.cpp, COM_DISARM_LAND, default 2 s): the land
   detector's verdict (``on_land_detector``) held that long disarms; nav_state stays the mode
   PX4 landed in (VehicleStatus: ARMING_STATE_DISARMED, AUTO_LAND), the motors idle.

@@ -11,6 +11,9 @@ where the companion last put them (the plant's tilts follow the servos as before
 **PX4's own controllers are modelled by the paper's PD baseline with the tilts locked at 0, on
 the plant's truth: the SITL shows that a failsafe landing is possible and what the companion
 sees; it does not predict how PX4's cascaded PID, tuned for this airframe, would fly it.**
+With scenarios/paper_cart.toml's vehicle this baseline does not even hover (decisions D-22, D-24:
+the locked mode loses its attitude within a second), so the SITL's failsafe flights end in a
+crash flown by PX4 (docs/sitl-px4-dds.md gives the numbers).
 
 What each mode flies (the reference, inertial Z up; PX4's failsafe start is the engagement):
 
