@@ -14,11 +14,15 @@ import time
 
 import numpy as np
 import pytest
-
 from test_sitl_px4_dds import PERIOD_S, Companion
+
 from tiltmrac.runtime.core.exit_codes import ExitCode
-from tiltmrac.runtime.link.px4_msgs import PX4_CUSTOM_MAIN_MODE_OFFBOARD, VehicleCommand as VC, VehicleStatus as VS
+from tiltmrac.runtime.link.px4_msgs import PX4_CUSTOM_MAIN_MODE_OFFBOARD
+from tiltmrac.runtime.link.px4_msgs import VehicleCommand as VC
+from tiltmrac.runtime.link.px4_msgs import VehicleStatus as VS
+from tiltmrac.runtime.sitl.px4_commander import COM_DISARM_LAND_S
 from tiltmrac.runtime.sitl.px4_dds import DEFAULT_PX4_VERSION
+from tiltmrac.runtime.sitl.px4_flight import LNDMC_TRIG_TIME_S
 
 SCENARIO = "scenarios/paper_cart.toml"
 #: the hover command of the scenario: T_max n^2 = the weight's share, 5 N of 10 N per motor
@@ -32,8 +36,9 @@ def free_port():
         return s.getsockname()[1]
 
 
-def fly_sitl(tmp_path, domain, faults, duration=3.0):
-    """Run sitl with the faults while the scripted companion flies; (summary, exit code, truth, companion's log)."""
+def fly_sitl(tmp_path, domain, faults, duration=3.0, sets=()):
+    """Run sitl with the faults (and the scenario's overrides sets) while the scripted companion flies;
+    (summary, exit code, truth, companion's log)."""
     mocap = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)           # the mocap's port, never read
     mocap.bind(("127.0.0.1", 0))
     truth = tmp_path / "truth.npz"
@@ -43,6 +48,8 @@ def fly_sitl(tmp_path, domain, faults, duration=3.0):
            "--truth", str(truth)]
     for f in faults:
         cmd += ["--fault", f]
+    for kv in sets:
+        cmd += ["--set", kv]
     proc = subprocess.Popen(cmd, stdin=subprocess.DEVNULL, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
     co = Companion(domain, DEFAULT_PX4_VERSION)
     try:
@@ -78,9 +85,11 @@ def _events(summary, name):
     return [e for e in summary["px4"]["events"] if e["event"] == name]
 
 
-def test_offboard_loss_fault_ends_in_pxs_failsafe_with_the_motors_idle(tmp_path, dds_domain):
+def test_offboard_loss_fault_ends_in_pxs_failsafe_flown_by_pxs_stand_in(tmp_path, dds_domain):
     """offboard-loss@0.2: COM_OF_LOSS_T later PX4 leaves offboard for Descend (no visual odometry), says so
-    in VehicleStatus, and the motors run down although the companion keeps sending the hover thrust."""
+    in VehicleStatus, and flies Descend itself (the stand-in for its controllers, runtime/sitl/px4_flight.py)
+    although the companion keeps sending the hover thrust: the motors do not idle. The paper's PD baseline
+    with the tilts locked does not hold this vehicle (docs/sitl-px4-dds.md): it crashes, flown by PX4."""
     summary, code, truth, co = fly_sitl(tmp_path, dds_domain, ["offboard-loss@0.2"])
     left = _events(summary, "left offboard")
     assert len(left) == 1 and "COM_OF_LOSS_T" in left[0]["why"] and left[0]["nav_state"] == "DESCEND"
@@ -89,14 +98,20 @@ def test_offboard_loss_fault_ends_in_pxs_failsafe_with_the_motors_idle(tmp_path,
         [(s.arming_state, s.nav_state, s.failsafe) for _, s in co.got["vehicle_status"]]
     t, T = truth["t"], truth["T"]
     assert np.all(T[t < 0.45] > 4.5)                               # the hover thrust until the loss
-    assert np.all(T[t > left[0]["t_mission"] + 0.3] < 0.5)         # idle after it (the motors' lag)
+    after = T[(t > left[0]["t_mission"] + 0.1) & (t < left[0]["t_mission"] + 0.4)]
+    assert after.size and np.all(after.sum(axis=1) > 10.0)       # PX4 flies: no run-down to idle (< 2 N)
     assert summary["px4"]["dropped"]["offboard_control_mode_not_heard"] > 0
-    assert summary["outcome"] == "crashed" and code == ExitCode.CRASHED   # a vehicle whose motors idle falls
+    own = summary["px4"]["own_flight"]
+    assert [e["nav_state"] for e in own["engagements"]] == ["DESCEND"] and own["law"] == "pd"
+    assert abs(own["engagements"][0]["t_mission"] - left[0]["t_mission"]) <= 0.05 and own["steps"] > 20
+    assert summary["flown_by"] == "PX4 DESCEND" and own["non_finite"] == 0
+    assert summary["outcome"] == "crashed" and code == ExitCode.CRASHED   # the stand-in's result (docstring)
 
 
 def test_dds_stall_fault_loses_offboard_and_regains_it(tmp_path, dds_domain):
     """dds-stall@0.2:0.5: no attitude reaches the companion for the stall, PX4 loses offboard COM_OF_LOSS_T
-    after the last stream it heard, and the companion's stream brings offboard (and the thrust) back."""
+    after the last stream it heard and flies Descend itself meanwhile, and the companion's stream brings
+    offboard (and its thrust) back."""
     summary, code, truth, co = fly_sitl(tmp_path, dds_domain, ["dds-stall@0.2:0.5"])
     left, back = _events(summary, "left offboard"), _events(summary, "entered offboard")[1:]
     assert len(left) == 1 and len(back) == 1 and "regained" in back[0]["why"]
@@ -106,8 +121,34 @@ def test_dds_stall_fault_loses_offboard_and_regains_it(tmp_path, dds_domain):
     assert np.diff(rx).max() >= 0.45                               # the stall, seen by the companion
     assert summary["px4"]["dropped"]["dds_stalled"] > 30
     t, T = truth["t"], truth["T"]
-    assert T[(t > left[0]["t_mission"] + 0.1) & (t < back[0]["t_mission"])].min() < 4.0    # running down
+    own = summary["px4"]["own_flight"]
+    assert [e["nav_state"] for e in own["engagements"]] == ["DESCEND"]      # PX4 flew the gap itself
+    assert abs(own["engagements"][0]["t_mission"] - left[0]["t_mission"]) <= 0.05
+    gap = back[0]["t_mission"] - left[0]["t_mission"]
+    assert abs(own["steps"] - gap * 150) <= 10                              # and no longer once back
     assert T[(t > back[0]["t_mission"] + 0.3) & (t < back[0]["t_mission"] + 0.4)].min() > 4.5   # back up
+
+
+def test_px4s_own_landing_disarms_on_the_ground_and_the_companion_sees_it(tmp_path, dds_domain):
+    """The landing chain end to end, on a stand-in that can fly: with the controller's rotor terms removed
+    (controller.J ~ 0, which decision D-24 shows keeps the locked mode in the air; the SITL's plant is
+    unchanged) PX4 flies Descend from the offboard loss to the ground, its land detector and
+    COM_DISARM_LAND disarm it, VehicleStatus says DISARMED in DESCEND, the motors idle, and sitl reports a
+    landing flown by PX4. This checks the mechanism, not the stand-in's fidelity (docs/sitl-px4-dds.md)."""
+    summary, code, truth, co = fly_sitl(tmp_path, dds_domain, ["offboard-loss@0"], duration=9.0,
+                                        sets=["controller.J=[1e-10, 1e-10, 1e-10]", "initial.q=[0, 0, 0.5, 0, 0, 0]"])
+    assert summary["outcome"] == "landed" and code == ExitCode.OK, summary
+    assert summary["flown_by"] == "PX4 DESCEND" and summary["touchdown_tilt_deg"] < 30.0
+    px4 = summary["px4"]
+    disarm = _events(summary, "disarmed")
+    assert len(disarm) == 1 and "COM_DISARM_LAND" in disarm[0]["why"] and not px4["armed"], px4["events"]
+    seen = [(s.arming_state, s.nav_state) for _, s in co.got["vehicle_status"]]
+    assert (VS.ARMING_STATE_DISARMED, VS.NAVIGATION_STATE_DESCEND) in seen and seen[-1][0] == VS.ARMING_STATE_DISARMED
+    handover = px4["own_flight"]["engagements"][0]["t_mission"]
+    t, T, q = truth["t"], truth["T"], truth["q"]
+    descent = (t > handover + 0.5) & (q[:, 2] > 0.2)
+    assert descent.any() and np.all(T[descent].sum(axis=1) > 10.0)          # flown, not falling on idle motors
+    assert disarm[0]["t_mission"] - handover >= LNDMC_TRIG_TIME_S + COM_DISARM_LAND_S   # after touchdown
 
 
 # ---------------------------------------------------------------------- with tiltmrac fly over px4-dds
@@ -159,10 +200,16 @@ def test_fly_over_px4_dds_flies_an_8_s_mission_and_lands(tmp_path, dds_domain, t
 
 def test_fly_over_px4_dds_offboard_loss_ends_in_pxs_land_failsafe(tmp_path, dds_domain):
     """offboard-loss@3: COM_OF_LOSS_T later PX4 leaves offboard for Land (fly forwards the mocap as visual
-    odometry, so PX4 has a local position); the SITL's motors idle and the vehicle falls; fly sees it."""
+    odometry, so PX4 has a local position) and flies it itself (the stand-in for its controllers); fly
+    sees offboard lost. The paper's PD baseline with the tilts locked does not hold the vehicle: it
+    crashes, flown by PX4 (docs/sitl-px4-dds.md)."""
     summary, sitl_code, fly_code, fly_says = fly_over_dds(tmp_path, dds_domain, 8.0, ["offboard-loss@3"])
     left = [e for e in summary["px4"]["events"] if e["event"] == "left offboard"]
     assert len(left) == 1 and left[0]["nav_state"] == "AUTO_LAND" and "COM_OF_LOSS_T" in left[0]["why"]
     assert 3.0 + 0.9 <= left[0]["t_mission"] <= 3.0 + 1.2, left
     assert "OFFBOARD_LOST" in fly_says and fly_code != ExitCode.OK, fly_says
+    own = summary["px4"]["own_flight"]
+    assert own["engagements"][0]["nav_state"] == "AUTO_LAND", own
+    assert abs(own["engagements"][0]["t_mission"] - left[0]["t_mission"]) <= 0.05
+    assert summary["flown_by"].startswith("PX4 ") and own["steps"] > 50
     assert summary["outcome"] == "crashed" and sitl_code == ExitCode.CRASHED

@@ -34,25 +34,39 @@ values and publishes what it reports. What it models, each from PX4-Autopilot's 
   while armed, in offboard, with the newest OffboardControlMode's direct_actuator set; PX4 holds
   the last values (ActuatorMotors has no timeout of its own: COM_OF_LOSS_T on the stream is the
   timeout). NaN is a disarmed motor (stopped: zero thrust); values are clipped to [0, 1]
-  (non-reversible motors). Outside that, PX4's own controllers would fly the vehicle, which the
-  SITL does not model: its motors idle (zero thrust), the SitlVehicle's failsafe. ActuatorServos
-  (tilt servos on PX4's outputs) pass under the same conditions; a NaN servo, or one PX4 no longer
-  passes on, keeps its last goal (the SITL's choice: PX4 would output its disarmed value or run
-  its own allocation).
+  (non-reversible motors). Outside that the motors idle (zero thrust) here, except while PX4 flies
+  the vehicle itself (``flies_itself``: armed in AUTO_LAND, DESCEND or AUTO_LOITER), where the
+  virtual PX4 (runtime/sitl/px4_dds.py) runs its stand-in for PX4's multicopter controllers
+  (runtime/sitl/px4_flight.py). **PX4's own controllers are modelled by the paper's PD baseline
+  with the tilts locked at 0, on the plant's truth: the SITL shows that a failsafe landing is
+  possible and what the companion sees; it does not predict how PX4's cascaded PID, tuned for
+  this airframe, would fly it.** ActuatorServos (tilt servos on PX4's outputs) pass under the
+  same conditions; a NaN servo, or one PX4 no longer passes on, keeps its last goal (the SITL's
+  choice: PX4 would output its disarmed value or run its own allocation).
+- **Auto-disarm after a landing** (Commander.cpp, COM_DISARM_LAND, default 2 s): the land
+  detector's verdict (``on_land_detector``) held that long disarms; nav_state stays the mode
+  PX4 landed in (VehicleStatus: ARMING_STATE_DISARMED, AUTO_LAND), the motors idle.
 
-Not modelled: RC, auto-disarm (COM_DISARM_PRFLT, COM_DISARM_LAND), PX4's estimator and position
-controller, preflight checks other than the mode's.
+Not modelled: RC, the auto-disarm before takeoff (COM_DISARM_PRFLT), PX4's estimator (the
+stand-in flies on the plant's truth), preflight checks other than the mode's.
 """
 from __future__ import annotations
 
 import collections
 import math
 from dataclasses import dataclass
+from typing import Any
 
 import numpy as np
+from numpy.typing import ArrayLike
 
-from ..link.px4_msgs import (MAV_MODE_FLAG_CUSTOM_MODE_ENABLED, PX4_CUSTOM_MAIN_MODE_OFFBOARD,
-                             VehicleCommand, VehicleCommandAck, VehicleStatus)
+from ..link.px4_msgs import (
+    MAV_MODE_FLAG_CUSTOM_MODE_ENABLED,
+    PX4_CUSTOM_MAIN_MODE_OFFBOARD,
+    VehicleCommand,
+    VehicleCommandAck,
+    VehicleStatus,
+)
 
 #: PX4's default COM_OF_LOSS_T (s): the offboard signal is lost when OffboardControlMode is older
 COM_OF_LOSS_T_S = 1.0
@@ -66,9 +80,22 @@ POSITION_TIMEOUT_S = 1.0
 #: the motors a quadrotor's ActuatorMotors drives (control[0:4])
 N_MOTORS = 4
 
-_VS, _VC, _ACK = VehicleStatus, VehicleCommand, VehicleCommandAck
+#: VehicleStatus as the companion's link sees it (runtime/link/dds.py's message_type: Any): its .msg
+#: constants are set from one table on both releases' classes (px4_msgs.py), which mypy cannot follow
+_VS: Any = VehicleStatus
+_VC, _ACK = VehicleCommand, VehicleCommandAck
 #: PX4's nav_state at boot: the user-intended mode starts as Hold (UserModeIntention.hpp)
 BOOT_NAV_STATE = _VS.NAVIGATION_STATE_AUTO_LOITER
+#: the modes PX4 flies itself, with its own multicopter controllers (the SITL's stand-in for them:
+#: runtime/sitl/px4_flight.py); RTL is not among them here, it needs a global position
+PX4_FLOWN_MODES = (_VS.NAVIGATION_STATE_AUTO_LAND, _VS.NAVIGATION_STATE_DESCEND, _VS.NAVIGATION_STATE_AUTO_LOITER)
+#: of those, the ones that hold a position and need PX4's local position estimate (DESCEND: attitude only)
+POSITION_MODES = (_VS.NAVIGATION_STATE_AUTO_LOITER, _VS.NAVIGATION_STATE_AUTO_LAND)
+#: of those, the ones that descend until the land detector says landed
+DESCENT_MODES = (_VS.NAVIGATION_STATE_AUTO_LAND, _VS.NAVIGATION_STATE_DESCEND)
+#: PX4's default COM_DISARM_LAND (s): commander disarms this long after the land detector says landed
+#: (commander_params.c; Commander.cpp's auto-disarm)
+COM_DISARM_LAND_S = 2.0
 
 
 @dataclass
@@ -97,23 +124,24 @@ class Commander:
         self.nav_state = BOOT_NAV_STATE          # what PX4 runs (the failsafe may override the intention)
         self.failsafe = False
         self.mode_t = 0.0                        # s, when nav_state last changed
-        self._ocm = None                         # (t received, flags dict) of the newest OffboardControlMode
-        self._motors = None                      # (4,) the newest ActuatorMotors' control[0:4]
-        self._output = None                      # (4,) what the motors run, None before the first acted-on command
-        self._servos = None                      # (4,) the tilt servos' goals in [-1, 1], None before the first
+        self._ocm: tuple[float, dict[str, bool]] | None = None   # (t received, flags dict) of the newest OffboardControlMode
+        self._motors: np.ndarray | None = None   # (4,) the newest ActuatorMotors' control[0:4]
+        self._output: np.ndarray | None = None   # (4,) what the motors run, None before the first acted-on command
+        self._servos: np.ndarray | None = None   # (4,) the tilt servos' goals in [-1, 1], None before the first
         self._position_t = -math.inf             # s, the newest vehicle_visual_odometry sample
         self.visual_odometry = 0                 # samples received
         self._landed = True                      # the land detector's verdict, for a disarm (set_landed)
+        self._landed_since: float | None = None  # s: PX4's land detector has said landed since (on_land_detector)
         self.events: list[dict] = []             # {"t", "event", ...}: arming and offboard transitions
         self.dropped: collections.Counter = collections.Counter()   # reason -> count
 
     # ------------------------------------------------------------------ inputs
-    def on_offboard_control_mode(self, t: float, **flags) -> None:
+    def on_offboard_control_mode(self, t: float, **flags: bool) -> None:
         """An OffboardControlMode received at t: its boolean flags (position, ..., direct_actuator)."""
         self._ocm = (float(t), {k: bool(v) for k, v in flags.items()})
         self.update(t)
 
-    def on_actuator_motors(self, t: float, control) -> None:
+    def on_actuator_motors(self, t: float, control: ArrayLike) -> None:
         """An ActuatorMotors received at t: control (>= 4,) normalized thrusts, NaN = disarmed."""
         self.update(t)
         reason = self._actuator_block(t)
@@ -122,7 +150,7 @@ class Commander:
             return
         self._motors = np.asarray(control, float)[:N_MOTORS].copy()
 
-    def on_actuator_servos(self, t: float, control) -> None:
+    def on_actuator_servos(self, t: float, control: ArrayLike) -> None:
         """An ActuatorServos received at t: control (>= 4,) normalized tilts in [-1, 1], NaN = disarmed.
 
         Acted on as ActuatorMotors are (armed, offboard, direct_actuator); a NaN servo keeps its last goal.
@@ -184,7 +212,7 @@ class Commander:
         """The mode requirements the SITL models (module docstring)."""
         if nav_state == _VS.NAVIGATION_STATE_OFFBOARD:
             return self.offboard_available(t)
-        if nav_state in (_VS.NAVIGATION_STATE_AUTO_LOITER, _VS.NAVIGATION_STATE_AUTO_LAND):
+        if nav_state in POSITION_MODES:
             return self.has_position(t)
         return nav_state == _VS.NAVIGATION_STATE_DESCEND      # attitude only; Return needs a global position
 
@@ -200,6 +228,23 @@ class Commander:
             self._set_nav(t, mode, True, f"offboard signal lost: no OffboardControlMode for "
                                          f"{self.com_of_loss_t:g} s (COM_OF_LOSS_T); failsafe {_MODE_NAMES[mode]}")
 
+    def flies_itself(self) -> bool:
+        """Whether PX4 flies the vehicle with its own controllers now: armed in one of PX4_FLOWN_MODES."""
+        return self.armed and self.nav_state in PX4_FLOWN_MODES
+
+    def on_land_detector(self, t: float, landed: bool) -> None:
+        """PX4's land detector's verdict at t (runtime/sitl/px4_flight.py); landed for COM_DISARM_LAND_S
+        disarms (Commander.cpp's auto-disarm). The mode PX4 landed in stays: it becomes the user
+        intention, so VehicleStatus reports DISARMED in AUTO_LAND, not a return to offboard."""
+        self._landed_since = (t if self._landed_since is None else self._landed_since) if landed else None
+        if not (self.armed and self._landed_since is not None and t - self._landed_since >= COM_DISARM_LAND_S):
+            return
+        self.armed = False
+        self.user_mode = self.nav_state
+        self._event(t, "disarmed", forced=False, why=f"auto-disarm: landed for {COM_DISARM_LAND_S:g} s "
+                                                     f"(COM_DISARM_LAND) in {_MODE_NAMES[self.nav_state]}")
+        self.update(t)
+
     def motor_output(self, t: float) -> np.ndarray | None:
         """The motors' normalized commands (4,) in [0, 1] at t, or None before PX4 first acted on ActuatorMotors."""
         self.update(t)
@@ -207,7 +252,7 @@ class Commander:
             n = np.nan_to_num(self._motors, nan=0.0)            # NaN: the disarmed value, motor stopped
             self._output = np.clip(n, 0.0, 1.0)
         elif self._output is not None:
-            self._output = np.zeros(N_MOTORS)                    # PX4 flies (not modelled) or disarmed: idle
+            self._output = np.zeros(N_MOTORS)                    # disarmed, or PX4 flies (flies_itself): idle here
         return None if self._output is None else self._output.copy()
 
     # ------------------------------------------------------------------ internals
@@ -217,7 +262,7 @@ class Commander:
             return "motors_not_armed"
         if self.nav_state != _VS.NAVIGATION_STATE_OFFBOARD:
             return "motors_not_offboard"
-        if not self._ocm[1].get("direct_actuator", False):
+        if self._ocm is None or not self._ocm[1].get("direct_actuator", False):
             return "motors_not_direct_actuator"
         return None
 
@@ -290,3 +335,8 @@ class Commander:
 #: the nav_state names of the modes above, for events and summaries
 _MODE_NAMES = {getattr(_VS, k): k.removeprefix("NAVIGATION_STATE_") for k in dir(_VS)
                if k.startswith("NAVIGATION_STATE_")}
+
+
+def mode_name(nav_state: int) -> str:
+    """The name of a nav_state ("AUTO_LAND"), or its number as text for one VehicleStatus.msg does not name."""
+    return _MODE_NAMES.get(nav_state, str(nav_state))
