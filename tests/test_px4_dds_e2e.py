@@ -29,15 +29,17 @@ def free_port():
         return s.getsockname()[1]
 
 
-def fly_dds(tmp_path, domain, duration, faults=(), mission_s=None):
-    """sitl (px4-dds, `duration` s, faults) in a subprocess and fly in this one; (fly's summary, fly's
-    events, sitl's summary)."""
+def fly_dds(tmp_path, domain, duration, faults=(), mission_s=None, state_rate_hz=None):
+    """sitl (px4-dds, `duration` s, faults; state_rate_hz: the firmware's rate_limit on the state topics)
+    in a subprocess and fly in this one; (fly's summary, fly's events, sitl's summary)."""
     mocap, link = free_port(), str(tmp_path / "servos")
     cmd = [sys.executable, "-m", "tiltmrac.runtime.cli", "sitl", SCENARIO, "--duration", str(duration),
            "--autopilot", "px4-dds", "--px4-version", VERSION, "--dds-domain", str(domain),
            "--mocap", f"udpout:127.0.0.1:{mocap}", "--servo-link", link]
     for f in faults:
         cmd += ["--fault", f]
+    if state_rate_hz is not None:
+        cmd += ["--state-rate-hz", str(state_rate_hz)]
     sitl = subprocess.Popen(cmd, stdin=subprocess.DEVNULL, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
     try:
         assert "servos on" in sitl.stdout.readline()
@@ -58,7 +60,9 @@ def fly_dds(tmp_path, domain, duration, faults=(), mission_s=None):
 
 
 def test_the_readme_mission_flies_over_dds_and_ends_disarmed(tmp_path, dds_domain):
-    summary, events, sitl = fly_dds(tmp_path, dds_domain, duration=45.0)
+    """The README's DDS flight: PX4's state topics at the loop's rate (docs/px4-dds.md: at the stock 100 Hz
+    the rope's jerk cost the vehicle in 1 of 3 flights on a quiet machine, 0 of 3 at 150 Hz)."""
+    summary, events, sitl = fly_dds(tmp_path, dds_domain, duration=45.0, state_rate_hz=150)
     assert summary["outcome"] == "OK" and summary["failsafe_bits"] == 0
     m = json.loads((tmp_path / "run" / "metrics.json").read_text())
     assert m["completed"] and all(m[k] is not None for k in ("pos_err_L2", "e_L2", "h_min"))
@@ -67,22 +71,28 @@ def test_the_readme_mission_flies_over_dds_and_ends_disarmed(tmp_path, dds_domai
     assert px4["events"][-1]["event"] == "disarmed" and not px4["armed"]          # fly disarmed it at the end
     assert px4["received"]["actuator_motors"] >= 0.9 * summary["cycles"]
     assert px4["visual_odometry"] > 0                                          # the mocap reached PX4
+    timing = [e for e in events if e["kind"] == "loop_timing"][-1]
+    assert timing["synced_cycles"] > 0.9 * summary["cycles"]                    # cycles start on VehicleAttitude
 
 
 @pytest.mark.parametrize("fault,cause,px4_flies", [("offboard-loss@6", "OFFBOARD_LOST", "AUTO_LAND"),
                                                    ("dds-stall@6:0.5", "ATTITUDE_STALE", None)])
 def test_a_dds_fault_ends_in_its_failsafe(tmp_path, dds_domain, fault, cause, px4_flies):
-    """Each fault ends in fly's failsafe. After offboard-loss PX4 flies its own failsafe (AUTO_LAND: fly
-    forwarded the mocap) with the stand-in for its controllers; after the stall fly's own failsafe stops
-    the motors while its OffboardControlMode stream still runs, PX4 passes that stop on, and whether it
-    takes over (COM_OF_LOSS_T after fly's stream ends) before the vehicle is down depends on when fly
-    exits. Either way the SITL vehicle crashes: the stand-in, the paper's PD baseline with the tilts
-    locked, does not hold this vehicle (docs/sitl-px4-dds.md)."""
+    """Each fault ends in fly's failsafe, which hands the vehicle to PX4 and watches it (runner.py's
+    handed_over). After offboard-loss PX4 flies its own failsafe (AUTO_LAND: fly forwarded the mocap)
+    with the stand-in for its controllers; after the stall fly stops its OffboardControlMode stream, and
+    whether PX4 takes over (COM_OF_LOSS_T later) before the vehicle is down varies. Either way the SITL
+    vehicle crashes, since the stand-in, the paper's PD baseline with the tilts locked, does not hold this
+    vehicle (docs/sitl-px4-dds.md), and fly's watch says so from the measurements: CRASHED, never a
+    landing."""
     summary, events, sitl = fly_dds(tmp_path, dds_domain, duration=15.0, faults=[fault], mission_s=10.0)
     failsafes = [e["cause"] for e in events if e["kind"] == "failsafe"]
-    assert failsafes == [cause] and summary["outcome"] == ExitCode.CRASHED.name   # the loop ended: control lost
+    assert failsafes[0] == cause and set(failsafes) <= {cause, "MOCAP_STALE"}, failsafes
+    assert summary["outcome"] == ExitCode.CRASHED.name and summary["final_mode"] == "done"
+    handover = [e for e in events if e["kind"] == "handover"]
+    assert len(handover) == 1 and handover[0]["cause"] == cause
     done = [e for e in events if e["kind"] == "mode" and e["new"] == "done"]
-    assert done and done[0]["reason"] == cause
+    assert done and done[0]["reason"] in ("autopilot_touchdown_too_fast", "mocap_stale"), done
     own = sitl["px4"]["own_flight"]
     if px4_flies:
         assert own["engagements"][0]["nav_state"] == px4_flies and own["steps"] > 50, own
