@@ -41,3 +41,9 @@ FLIGHT_LOAD_N ?= 10
 ## bench-flight-load: FLIGHT_LOAD_N README flights (sitl + fly) with no load, 1 and 2 cores of stress-ng; completion rates
 bench-flight-load: $(STAMPS)/build
 	$(PY) benchmarks/flight_load_study.py --n $(FLIGHT_LOAD_N)
+
+.PHONY: bench-link-flights
+LINK_FLIGHTS_N ?= 4
+## bench-link-flights: LINK_FLIGHTS_N README flights over each autopilot link (MAVLink, PX4 uXRCE-DDS at stock and at the loop's rate)
+bench-link-flights: $(STAMPS)/build
+	$(PY) benchmarks/link_flight_study.py --n $(LINK_FLIGHTS_N)
