@@ -624,7 +624,7 @@ class Runner:
             r, v = self._landing_ref(now)
             return dict(r=r, r_dot=v, r_ddot=np.zeros(3), theta=0.0, theta_dot=0.0, theta_ddot=0.0,
                         psi=float(self.scenario.waypoints["psi"][-1]), psi_dot=0.0, psi_ddot=0.0)
-        return self.scenario.reference(min(self._t(now), self.cfg[""]["duration_s"]))
+        return self.scenario.reference_at(min(self._t(now), self.cfg[""]["duration_s"]))
 
     def _fill(self, now):
         att = self.autopilot.attitude

@@ -18,6 +18,8 @@ reference point A in m, velocities m/s, accelerations m/s^2, angles rad.
 """
 from __future__ import annotations
 
+import bisect
+
 import numpy as np
 from numpy.typing import ArrayLike
 
@@ -47,7 +49,12 @@ def minimum_jerk(tau: ArrayLike) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     tau: array-like, clipped to [0, 1]. Returns (s, ds/dtau, d2s/dtau2), each of
     tau's shape: s goes 0 -> 1 with zero first and second derivatives at both ends.
     """
-    x = np.clip(np.asarray(tau, dtype=float), 0.0, 1.0)
+    return _blend(np.clip(np.asarray(tau, dtype=float), 0.0, 1.0))
+
+
+def _blend(x):
+    """The quintic blend at x in [0, 1] (a float or an array, by arithmetic alone so that both
+    take the same operations): (s, ds/dx, d2s/dx2)."""
     s = x ** 3 * (10.0 + x * (-15.0 + 6.0 * x))
     ds = 30.0 * x ** 2 * (1.0 - x) ** 2
     dds = 60.0 * x * (1.0 - x) * (1.0 - 2.0 * x)
@@ -127,3 +134,39 @@ def waypoint_profile(t: ArrayLike, times: ArrayLike, values: ArrayLike) -> tuple
     if np.ndim(t) == 0:
         return tuple(float(x[0]) for x in out)
     return tuple(np.ascontiguousarray(x[:, 0]) for x in out)
+
+
+class WaypointReference:
+    """The reference through waypoints at one scalar time, for the flight loop.
+
+    The same minimum-jerk segments as ``waypoint_trajectory`` and ``waypoint_profile``, by the
+    same formulas (``_blend``) in the same order, but on Python floats, with the segment found by
+    bisection: about 15 us a call where the array functions take about 0.3 ms on a scalar t
+    (NumPy's per-call overhead: a fifth of the flight loop's compute at 150 Hz, before). The
+    values agree to the last bit or two (NumPy's vectorized ``x ** 3`` and libm's ``pow`` round
+    differently in about 5 % of cases); tests/test_reference_scalar.py checks it.
+
+    times: (K,) strictly increasing (s). values: (K, n) waypoint values, one column per
+    component (e.g. r_x, r_y, r_z, theta, psi). ``at(t)`` returns three lists of n floats: the
+    values, their first and second time derivatives (u, u/s, u/s^2).
+    """
+
+    def __init__(self, times: ArrayLike, values: ArrayLike):
+        times = np.asarray(times, dtype=float)
+        values = np.asarray(values, dtype=float)
+        if times.ndim != 1 or times.size < 2 or values.ndim != 2 or values.shape[0] != times.size \
+                or np.any(np.diff(times) <= 0):
+            raise ValueError("WaypointReference(): times must be (K,) increasing, K >= 2, and values (K, n)")
+        self.times = times.tolist()
+        self.values = values.tolist()
+        self.deltas = (values[1:] - values[:-1]).tolist()      # the same subtraction as waypoint_trajectory
+
+    def at(self, t: float) -> tuple[list[float], list[float], list[float]]:
+        """(v, v_dot, v_ddot) at time t (s): lists of n floats."""
+        times = self.times
+        j = min(max(bisect.bisect_right(times, t) - 1, 0), len(times) - 2)
+        t0, dur = times[j], times[j + 1] - times[j]
+        s, ds, dds = _blend(min(max((t - t0) / dur, 0.0), 1.0))
+        v_dot, v_ddot = ds / dur, dds / dur ** 2
+        p, d = self.values[j], self.deltas[j]
+        return ([p[i] + s * d[i] for i in range(len(d))], [v_dot * x for x in d], [v_ddot * x for x in d])

@@ -23,6 +23,7 @@ the key's name says (``_deg``) or radians.
 from __future__ import annotations
 
 import dataclasses
+import functools
 import math
 import os
 import warnings
@@ -40,7 +41,7 @@ from ..core.laws import LAWS
 from ..core.schema import InputError, Rule, apply_set, check_keys, numeric_array, parse_set, read_number, read_toml, read_value
 from ..core.schema import nonnegative as _nonneg
 from ..core.schema import positive as _pos
-from .reference import waypoint_profile, waypoint_trajectory
+from .reference import WaypointReference, waypoint_profile, waypoint_trajectory
 
 __all__ = ["LAWS", "SCHEMA", "ScenarioError", "Scenario", "load", "from_dict", "parse_override"]
 
@@ -180,6 +181,19 @@ class Scenario:
         ps, ps_d, ps_dd = waypoint_profile(t, w["t"], w["psi"])
         return dict(r=r, r_dot=r_dot, r_ddot=r_ddot, theta=th, theta_dot=th_d, theta_ddot=th_dd,
                     psi=ps, psi_dot=ps_d, psi_ddot=ps_dd)
+
+    @functools.cached_property
+    def _waypoint_reference(self) -> WaypointReference:
+        w = self.waypoints
+        return WaypointReference(w["t"], np.column_stack([w["r"], w["theta"], w["psi"]]))
+
+    def reference_at(self, t: float) -> dict:
+        """``reference(t)`` for one scalar t (s), on Python floats for the flight loop: the same
+        values to an ulp or two (runtime/mission/reference.py, WaypointReference), r, r_dot, r_ddot as lists of
+        3 floats (m, m/s, m/s^2, inertial), the angles and their rates as floats."""
+        v, v_dot, v_ddot = self._waypoint_reference.at(float(t))
+        return dict(r=v[:3], r_dot=v_dot[:3], r_ddot=v_ddot[:3], theta=v[3], theta_dot=v_dot[3],
+                    theta_ddot=v_ddot[3], psi=v[4], psi_dot=v_dot[4], psi_ddot=v_ddot[4])
 
     def to_toml_dict(self) -> dict:
         """The effective values as a TOML-shaped dict of plain Python values (JSON-safe).
