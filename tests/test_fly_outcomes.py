@@ -267,3 +267,37 @@ def test_slow_first_replies_at_open_are_waited_for_then_the_loop_uses_its_own_ti
         bus.close()
     finally:
         virtual.stop()
+
+
+# ------------------------------------------------------------------ opening the servo bus
+class _Bus:
+    """A ServoBus stand-in whose open() fails with the given errors, then opens."""
+
+    def __init__(self, errors, port_name):
+        self.errors, self.port_name = errors, port_name
+
+    def open(self):
+        if self.errors:
+            raise self.errors.pop(0)
+        return "opened"
+
+
+def test_open_servos_waits_for_servos_that_do_not_answer_yet(tmp_path):
+    """A bus still powering up (or tiltmrac sitl still starting) answers a moment later."""
+    port = tmp_path / "servos"
+    port.touch()
+    errors = [ServoBusError("servo id 1 does not answer", silent=True) for _ in range(3)]
+    assert app._open_servos(lambda: _Bus(errors, str(port)), deadline_s=5.0) == "opened"
+    silent = [ServoBusError("servo id 1 does not answer", silent=True) for _ in range(100)]
+    with pytest.raises(ServoBusError, match="does not answer"):
+        app._open_servos(lambda: _Bus(silent, str(port)), deadline_s=0.3)
+    assert len(silent) < 100
+
+
+def test_open_servos_fails_at_once_on_a_port_that_cannot_be_opened(tmp_path):
+    port = tmp_path / "servos"
+    port.touch()
+    errors = [ServoBusError("cannot open servo port"), ServoBusError("never reached")]
+    with pytest.raises(ServoBusError, match="cannot open"):
+        app._open_servos(lambda: _Bus(errors, str(port)), deadline_s=5.0)
+    assert len(errors) == 1

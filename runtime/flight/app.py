@@ -127,8 +127,9 @@ def _engage(cfg, autopilot, mocap):
 
 
 def _open_servos(make, deadline_s=STARTUP_S):
-    """Open the servo bus, retrying while its port does not exist yet (a vehicle still powering up,
-    or tiltmrac sitl still starting) for up to deadline_s; then the bus's own error, naming the port."""
+    """Open the servo bus, retrying while its port does not exist yet or a servo does not answer (a
+    vehicle still powering up, or tiltmrac sitl still starting) for up to deadline_s; then the bus's
+    own error, naming the port. A port that cannot be opened, or a servo of another model, fails at once."""
     import os
 
     from .servos import ServoBusError
@@ -138,8 +139,9 @@ def _open_servos(make, deadline_s=STARTUP_S):
         bus = make()
         try:
             return bus.open()
-        except ServoBusError:
-            if os.path.exists(bus.port_name) or time.monotonic() > t_end:
+        except ServoBusError as err:
+            waiting = err.silent or not os.path.exists(bus.port_name)
+            if not waiting or time.monotonic() > t_end:
                 raise
         time.sleep(0.1)
 

@@ -52,6 +52,7 @@ from numpy.typing import ArrayLike
 from ..core import logio
 from ..core.jsonio import jsonable
 from ..core.metrics import metrics
+from ..core.realtime import raise_priority
 
 __all__ = ["FLIGHT_COLUMNS", "MODES", "STREAM", "EVENTS", "TALLY_PERIOD_S", "EventTally", "FlightRecorder",
            "recover", "read_stream", "read_events", "loop_stats", "format_loop_stats", "metric_rows"]
@@ -161,6 +162,7 @@ class FlightRecorder:
         self.rows = 0
         self._tallies: list[EventTally] = []
         self._stop = threading.Event()
+        self.watch_priority: str | None = None
         self._thread = threading.Thread(target=self._watch, name="flightlog-flush", daemon=True)
         self._thread.start()
 
@@ -224,7 +226,13 @@ class FlightRecorder:
 
     def _watch(self):
         """Background thread: write the rows of a loop that stopped appending (1.5 flush_every_s stale),
-        and the tallies' counts that are due."""
+        and the tallies' counts that are due.
+
+        It runs at the control loop's real-time priority (``raise_priority``; ``watch_priority``
+        says what it got): it takes the interpreter's lock every flush_every_s / 4, and a thread of
+        ordinary priority that a busy machine preempts while holding that lock stalls the loop
+        until it runs again (the lock has no priority inheritance)."""
+        self.watch_priority = raise_priority()
         while not self._stop.wait(self.flush_every_s / 4.0):
             self._flush_tallies(due_only=True)
             with self._lock:

@@ -149,6 +149,17 @@ SYNC_SLEW = 1.0 / 16.0
 SYNC_RATE_TOLERANCE = 0.1
 
 
+_AXES = ("x", "y", "z", "phi", "theta", "psi")
+#: The log row's column names per quantity, in the order the runner fills them (runtime/core/logio.py
+#: COLUMNS defines the columns; FlightRecorder refuses a name that is not one).
+_ROW_NAMES = {"q": tuple(f"q_{a}" for a in _AXES), "qdot": tuple(f"qdot_{a}" for a in _AXES),
+              "q_ref": tuple(f"q_ref_{a}" for a in _AXES), "e": tuple(f"e_{i + 1}" for i in range(12)),
+              "u": ("u_Fx", "u_Fz", "u_Mx", "u_My", "u_Mz"),
+              "T_cmd": tuple(f"T_cmd_{i + 1}" for i in range(4)), "alpha_cmd": tuple(f"alpha_cmd_{i + 1}" for i in range(4)),
+              "T": tuple(f"T_{i + 1}" for i in range(4)), "alpha": tuple(f"alpha_{i + 1}" for i in range(4)),
+              "F_cmd": ("F_cmd_x", "F_cmd_y", "F_cmd_z"), "F": ("F_x", "F_y", "F_z")}
+
+
 @dataclass
 class TiltFeedback:
     """Tilt angles from the servos' round-robin reads and their rates by first differences per servo."""
@@ -160,12 +171,14 @@ class TiltFeedback:
         """Take the servo bus's latest angles (4,) rad (NaN where not yet read)."""
         if alpha_new is None:
             return
-        for i, a in enumerate(np.asarray(alpha_new, float)):
-            if not np.isfinite(a) or a == self.alpha[i]:
+        alpha, rate, t_read = self.alpha, self.rate, self.t_read
+        for i, a in enumerate(np.asarray(alpha_new, float).tolist()):     # floats: 4 scalars, not arrays
+            old = float(alpha[i])
+            if not math.isfinite(a) or a == old:
                 continue
-            if np.isfinite(self.alpha[i]) and now > self.t_read[i]:
-                self.rate[i] = (a - self.alpha[i]) / (now - self.t_read[i])
-            self.alpha[i], self.t_read[i] = a, now
+            if math.isfinite(old) and now > t_read[i]:
+                rate[i] = (a - old) / (now - t_read[i])
+            alpha[i], t_read[i] = a, now
 
     def measured(self, fallback: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """alpha (4,) with the commanded tilts where a servo has not answered yet, and rates (4,)."""
@@ -240,7 +253,7 @@ class Runner:
         saved = scheduling()
         if priority:
             self.priority = raise_priority()
-            self.event("priority", got=self.priority)
+            self.event("priority", got=self.priority, log_thread=getattr(self.recorder, "watch_priority", None))
         try:
             with paused_collector(self.clock) as collector:      # no full collection in flight
                 return self._loop(max_s, startup_s, collector)
@@ -628,12 +641,12 @@ class Runner:
 
     def _fill(self, now):
         att = self.autopilot.attitude
-        q = np.r_[self._position(), att.euler]
+        q = np.concatenate((self._position(), att.euler))
         # a non-finite sample goes to the controller as it is: it answers TR_ERR_INPUT and holds its
         # last good command (the kernels themselves refuse NaN, so they are not asked)
-        finite = np.all(np.isfinite(q)) and np.all(np.isfinite(att.omega))
+        finite = np.isfinite(q).all() and np.isfinite(att.omega).all()
         rates = kernels.euler_rates_matrix(q) @ att.omega if finite else np.full(3, np.nan)
-        qdot = np.r_[self._velocity(), rates]
+        qdot = np.concatenate((self._velocity(), rates))
         alpha, alpha_dot = self.tilts.measured(self.alpha_cmd)
         m = self.meas
         m.q[:], m.qdot[:], m.alpha[:], m.alpha_dot[:] = q, qdot, alpha, alpha_dot
@@ -642,10 +655,10 @@ class Runner:
         dt = self.dt if self.last_cycle is None else min(max(now - self.last_cycle, 0.0), 1.0)   # the measured period
         self.T_est += (1.0 - np.exp(-dt / tau)) * (self.T_cmd - self.T_est)
         m.Omega_dot[:] = SPIN_SIGNS * np.sqrt(np.maximum(self.T_est, 0.0) / self.params["k"])
-        r = self._reference(now)
-        self.ref.r[:], self.ref.r_dot[:], self.ref.r_ddot[:] = r["r"], r["r_dot"], r["r_ddot"]
-        for f in ("theta", "theta_dot", "theta_ddot", "psi", "psi_dot", "psi_ddot"):
-            setattr(self.ref, f, float(r[f]))
+        r, ref = self._reference(now), self.ref
+        ref.r[:], ref.r_dot[:], ref.r_ddot[:] = r["r"], r["r_dot"], r["r_ddot"]
+        ref.theta, ref.theta_dot, ref.theta_ddot = float(r["theta"]), float(r["theta_dot"]), float(r["theta_ddot"])
+        ref.psi, ref.psi_dot, ref.psi_ddot = float(r["psi"]), float(r["psi_dot"]), float(r["psi_ddot"])
         return q, qdot, alpha
 
     def _control(self, now, row):
@@ -693,21 +706,21 @@ class Runner:
                 "servo_error": bits, "status": 0}
 
     def _row_from_command(self, row, q, qdot, alpha, cmd):
-        axes = ("x", "y", "z", "phi", "theta", "psi")
-        q_ref = np.r_[self.ref.r, cmd.phi_ref, self.ref.theta, self.ref.psi]
-        for i, a in enumerate(axes):
-            row[f"q_{a}"], row[f"qdot_{a}"], row[f"q_ref_{a}"] = q[i], qdot[i], q_ref[i]
-        for i in range(12):
-            row[f"e_{i + 1}"] = cmd.e[i]
+        """The commanded cycle's columns of the log row (names from _ROW_NAMES, built once)."""
+        n = _ROW_NAMES
+        ref = self.ref
+        row.update(zip(n["q"], q.tolist()))
+        row.update(zip(n["qdot"], qdot.tolist()))
+        row.update(zip(n["q_ref"], (*ref.r, cmd.phi_ref, ref.theta, ref.psi)))
+        row.update(zip(n["e"], cmd.e))
+        row.update(zip(n["u"], cmd.u))
         row.update(h=cmd.h, V=cmd.V, dtheta_norm=cmd.dtheta_norm, status=int(cmd.status))
-        for name, v in zip(("u_Fx", "u_Fz", "u_Mx", "u_My", "u_Mz"), cmd.u):
-            row[name] = v
-        R = kernels.rotation(q) if np.all(np.isfinite(q)) else np.full((3, 3), np.nan)
         T_real = self.T_est                   # the motor model's thrusts: nothing on the link measures them
-        for i in range(4):
-            row[f"T_cmd_{i + 1}"], row[f"alpha_cmd_{i + 1}"] = self.T_cmd[i], self.alpha_cmd[i]
-            row[f"T_{i + 1}"], row[f"alpha_{i + 1}"] = T_real[i], alpha[i]
-        for prefix, T, tilt in (("F_cmd", self.T_cmd, self.alpha_cmd), ("F", T_real, alpha)):
-            F = R @ np.array([np.sum(T * np.sin(tilt)), 0.0, np.sum(T * np.cos(tilt))])
-            for j, ax in enumerate("xyz"):
-                row[f"{prefix}_{ax}"] = F[j]
+        row.update(zip(n["T_cmd"], self.T_cmd.tolist()))
+        row.update(zip(n["alpha_cmd"], self.alpha_cmd.tolist()))
+        row.update(zip(n["T"], T_real.tolist()))
+        row.update(zip(n["alpha"], alpha.tolist()))
+        R = kernels.rotation(q) if np.isfinite(q).all() else np.full((3, 3), np.nan)
+        for key, T, tilt in (("F_cmd", self.T_cmd, self.alpha_cmd), ("F", T_real, alpha)):
+            F = R @ np.array([T @ np.sin(tilt), 0.0, T @ np.cos(tilt)])
+            row.update(zip(n[key], F.tolist()))

@@ -103,7 +103,12 @@ READ_WAIT_S = 0.0005
 
 
 class ServoBusError(RuntimeError):
-    """The bus cannot be opened or a servo does not answer during ``open()``."""
+    """The bus cannot be opened or a servo does not answer during ``open()``; ``silent``: the port
+    opened but a servo did not answer (a bus still powering up may answer a moment later)."""
+
+    def __init__(self, text: str, silent: bool = False):
+        super().__init__(text)
+        self.silent = silent
 
 
 class _PortHandler(PortHandler):
@@ -203,7 +208,7 @@ class ServoBus:
         model, why = self._ping(ident)
         if model is None:
             raise ServoBusError(f"servo id {ident} does not answer on {self.port_name} "
-                                f"at {self.baud} baud ({why})")
+                                f"at {self.baud} baud ({why})", silent=True)
         if model not in AX_MODELS:
             raise ServoBusError(f"servo id {ident} is model {model}, not an AX-12A "
                                 "(its control table differs)")

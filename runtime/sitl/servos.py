@@ -165,12 +165,12 @@ class VirtualServoBus:
         os.set_blocking(self._master, False)
         self._slave_path = os.ttyname(self._slave)
         self._wake_r, self._wake_w = os.pipe()
-        if link is not None:
-            self._make_link(link)
         self._stop.clear()
         sys.setswitchinterval(SWITCH_INTERVAL_S)
         self._thread = threading.Thread(target=self._serve, name="virtual-ax12a", daemon=True)
         self._thread.start()
+        if link is not None:              # the path appears once something answers on it
+            self._make_link(link)
         return self
 
     def _make_link(self, link: str) -> None:
