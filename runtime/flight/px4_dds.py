@@ -239,6 +239,11 @@ class Px4DdsAutopilot:
         return {"nav_state": _state_name(s, "NAVIGATION_STATE_", s.nav_state),
                 "arming_state": _state_name(s, "ARMING_STATE_", s.arming_state)}
 
+    def raise_link_priority(self) -> dict[str, str]:
+        """Cyclone's data-path threads at the loop's real-time priority (dds.raise_data_path_priority);
+        what each got. The runner calls it as it raises its own."""
+        return dds.raise_data_path_priority()
+
     def send_heartbeat(self) -> None:
         """Nothing to send: OffboardControlMode, streamed by update, is the companion's liveness to PX4."""
 

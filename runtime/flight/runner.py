@@ -253,7 +253,9 @@ class Runner:
         saved = scheduling()
         if priority:
             self.priority = raise_priority()
-            self.event("priority", got=self.priority, log_thread=getattr(self.recorder, "watch_priority", None))
+            link = getattr(self.autopilot, "raise_link_priority", None)    # a link's own threads (DDS)
+            self.event("priority", got=self.priority, log_thread=getattr(self.recorder, "watch_priority", None),
+                       link_threads=None if link is None else link())
         try:
             with paused_collector(self.clock) as collector:      # no full collection in flight
                 return self._loop(max_s, startup_s, collector)

@@ -16,7 +16,7 @@ SITL vehicle that stands in for PX4 (runtime/sitl). What PX4 does is read from P
   UXRCE_DEFAULT_POLL_INTERVAL_MS = 10 ms (100 Hz) when the topic has none.
 
 The companion's writers are best-effort, volatile, keep-last 1 (a best-effort volatile writer is
-what PX4's best-effort volatile readers accept); its readers best-effort, volatile, keep-last
+what PX4's best-effort volatile readers accept); its readers best-effort, volatile, keep-last ``STATE_READER_DEPTH``
 (a volatile reader matches PX4's transient-local writers: requested durability <= offered).
 Every writer and reader asks for XCDR1, the encoding of PX4's micro-CDR and of the agent.
 
@@ -37,6 +37,7 @@ from cyclonedds.sub import DataReader
 from cyclonedds.topic import Topic
 from cyclonedds.util import duration
 
+from ..core.realtime import RT_PRIORITY, raise_priority, threads_named
 from .dds_config import DOMAIN_IDS, LOOPBACK_CONFIG  # noqa: F401  (re-exported)
 from .px4_msgs import MESSAGES, VERSIONS
 
@@ -118,7 +119,15 @@ def companion_writer_qos() -> Qos:
     return _qos(Policy.Durability.Volatile, 1)
 
 
-def companion_reader_qos(depth: int = 1) -> Qos:
+#: History depth of the companion's readers of PX4's state topics: ROS 2's sensor-data QoS
+#: (rclcpp SensorDataQoS, depth 5). With keep-last 1 a sample that arrived while a cycle ran late
+#: was overwritten unread; the loop's measure of the VehicleAttitude stream then lengthened past
+#: its sync tolerance and the cycles fell back to their timer (runtime/flight/runner.py): 342 of
+#: 1,841 cycles synced in a flight on a busy machine, which then lost the vehicle.
+STATE_READER_DEPTH = 5
+
+
+def companion_reader_qos(depth: int = STATE_READER_DEPTH) -> Qos:
     """The companion's readers on /fmu/out: best-effort, volatile, keep-last depth."""
     return _qos(Policy.Durability.Volatile, depth)
 
@@ -203,6 +212,23 @@ class Participant:
         self.participant.__del__()
         self.participant = None
         _release_domain(self.domain_id)
+
+
+#: Cyclone DDS's threads that carry a sample from the socket into a reader's history: the receive
+#: thread(s) and the user-data delivery queue (thread names of libddsc 11).
+DATA_PATH_THREADS = ("recv", "recvUC", "recvMC", "dq.user")
+
+
+def raise_data_path_priority(priority: int = RT_PRIORITY) -> dict[str, str]:
+    """Give Cyclone's data-path threads of this process real-time scheduling (``raise_priority``);
+    thread name -> what it got. Called by the real-time loops once their participant exists.
+
+    Why: Cyclone delivers a sample on its own threads, at ordinary priority. On a busy machine
+    those wait behind every other process while the loop, at SCHED_FIFO, waits for the sample:
+    flights over DDS saw the VehicleAttitude stream arrive late and in bursts and lost the
+    vehicle, where the MAVLink link, read by the loop's own thread, did not."""
+    return {f"{name} {tid}": raise_priority(priority, tid)
+            for name, tids in threads_named(DATA_PATH_THREADS).items() for tid in tids}
 
 
 def take(reader: DataReader, n: int = 64) -> list:

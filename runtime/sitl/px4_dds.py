@@ -268,6 +268,12 @@ class VirtualPx4:
         """The vehicle no longer hears ``topic`` (offboard-loss: "offboard_control_mode")."""
         self.deaf_to.add(topic)
 
+    def raise_link_priority(self) -> dict[str, str]:
+        """Cyclone's data-path threads at the vehicle's real-time priority (dds.raise_data_path_priority):
+        real PX4 takes a command on its own schedule, not when a busy companion computer's kernel
+        gets round to it; what each got."""
+        return dds.raise_data_path_priority()
+
     def close(self) -> None:
         """Delete the participant (its readers and writers go with it); idempotent."""
         self.participant.close()

@@ -220,6 +220,9 @@ class SitlVehicle:
     def _raise_priority(self):
         """The plant's thread at RT_PRIORITY (the servo bus's thread raises its own, above it)."""
         got = raise_priority()
+        link = getattr(self.autopilot, "raise_link_priority", None)      # the virtual PX4's DDS threads
+        if link is not None:
+            got += "; DDS data path " + ", ".join(sorted(set(link().values())) or ["(no thread found)"])
         bus = getattr(self.servos, "priority", None)
         return got if bus is None else f"{got}; servo bus {bus}"
 
