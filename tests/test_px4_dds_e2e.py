@@ -74,7 +74,9 @@ def test_the_readme_mission_flies_over_dds_and_ends_disarmed(tmp_path, dds_domai
     assert px4["received"]["actuator_motors"] >= 0.9 * summary["cycles"]
     assert px4["visual_odometry"] > 0                                          # the mocap reached PX4
     timing = [e for e in events if e["kind"] == "loop_timing"][-1]
-    assert timing["synced_cycles"] > 0.9 * summary["cycles"]                    # cycles start on VehicleAttitude
+    # cycles start on VehicleAttitude: 98-99 % of them on a machine loaded by stress-ng --cpu 2, once
+    # Cyclone's data-path threads run at the loop's priority; a late sample starts a cycle on its timer
+    assert timing["synced_cycles"] > 0.75 * summary["cycles"], timing
 
 
 @pytest.mark.parametrize("fault,cause,px4_flies", [("offboard-loss@6", "OFFBOARD_LOST", "AUTO_LAND"),
@@ -97,6 +99,10 @@ def test_a_dds_fault_ends_in_its_failsafe(tmp_path, dds_domain, fault, cause, px
     assert done and done[0]["reason"] in ("autopilot_touchdown_too_fast", "mocap_stale"), done
     own = sitl["px4"]["own_flight"]
     if px4_flies:
+        left = [e for e in sitl["px4"]["events"] if e["event"] == "left offboard"]
+        assert len(left) == 1 and left[0]["nav_state"] == px4_flies and "COM_OF_LOSS_T" in left[0]["why"], left
+        assert 6.0 + 0.9 <= left[0]["t_mission"] <= 6.0 + 1.2, left             # COM_OF_LOSS_T = 1 s after
         assert own["engagements"][0]["nav_state"] == px4_flies and own["steps"] > 50, own
+        assert abs(own["engagements"][0]["t_mission"] - left[0]["t_mission"]) <= 0.05, own
         assert sitl["flown_by"] in ("PX4 AUTO_LAND", "PX4 DESCEND"), sitl    # DESCEND once fly's mocap ends
     assert own["law"] == "pd" and own["alloc"] == "locked" and sitl["outcome"] == "crashed"

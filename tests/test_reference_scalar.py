@@ -3,12 +3,12 @@ functions of the simulation: the same values to an ulp or two (NumPy's vectorize
 differently from libm's), over the whole mission and beyond it."""
 import numpy as np
 import pytest
+from conftest import ROOT
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from tiltmrac.runtime.mission.reference import WaypointReference, waypoint_trajectory
 from tiltmrac.runtime.mission import scenario as S
-from conftest import ROOT
+from tiltmrac.runtime.mission.reference import WaypointReference, waypoint_trajectory
 
 ULPS = 4e-15           # a few ulps of values of order 1 (m, rad and their rates here)
 FIELDS = ("r", "r_dot", "r_ddot", "theta", "theta_dot", "theta_ddot", "psi", "psi_dot", "psi_ddot")

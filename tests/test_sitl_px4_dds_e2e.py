@@ -13,7 +13,6 @@ import sys
 import time
 
 import numpy as np
-import pytest
 from test_sitl_px4_dds import PERIOD_S, Companion
 
 from tiltmrac.runtime.core.exit_codes import ExitCode
@@ -182,10 +181,11 @@ def fly_over_dds(tmp_path, domain, mission_s, faults=(), tilts="ax12"):
     return lines[-1], sitl.returncode, fly.returncode, (fly.stdout.strip().splitlines() or [""])[-1] + fly.stderr[-1500:]
 
 
-@pytest.mark.parametrize("tilts", ["ax12", "px4"])
-def test_fly_over_px4_dds_flies_an_8_s_mission_and_lands(tmp_path, dds_domain, tilts):
+def test_fly_over_px4_dds_flies_an_8_s_mission_and_lands(tmp_path, dds_domain):
     """The handshake, 8 s of the README mission over DDS, the landing, the disarm and NaN at the end;
-    the tilts over the AX-12A bus, or as ActuatorServos through PX4."""
+    the tilts as ActuatorServos through PX4 (over the AX-12A bus the README's DDS flight flies them:
+    tests/test_px4_dds_e2e.py)."""
+    tilts = "px4"
     summary, sitl_code, fly_code, fly_says = fly_over_dds(tmp_path, dds_domain, 8.0, tilts=tilts)
     assert fly_code == ExitCode.OK and "mission completed and landed" in fly_says, fly_says
     assert sitl_code == ExitCode.OK and summary["outcome"] == "landed", summary
@@ -196,20 +196,3 @@ def test_fly_over_px4_dds_flies_an_8_s_mission_and_lands(tmp_path, dds_domain, t
     assert px4["received"]["actuator_motors_all_nan"] >= 1                     # fly's stop: disarmed motors
     assert px4["dropped"].get("motors_not_offboard", 0) == 0
     assert (px4["received"].get("actuator_servos", 0) > 8.0 * 140) == (tilts == "px4")
-
-
-def test_fly_over_px4_dds_offboard_loss_ends_in_pxs_land_failsafe(tmp_path, dds_domain):
-    """offboard-loss@3: COM_OF_LOSS_T later PX4 leaves offboard for Land (fly forwards the mocap as visual
-    odometry, so PX4 has a local position) and flies it itself (the stand-in for its controllers); fly
-    sees offboard lost. The paper's PD baseline with the tilts locked does not hold the vehicle: it
-    crashes, flown by PX4 (docs/sitl-px4-dds.md)."""
-    summary, sitl_code, fly_code, fly_says = fly_over_dds(tmp_path, dds_domain, 8.0, ["offboard-loss@3"])
-    left = [e for e in summary["px4"]["events"] if e["event"] == "left offboard"]
-    assert len(left) == 1 and left[0]["nav_state"] == "AUTO_LAND" and "COM_OF_LOSS_T" in left[0]["why"]
-    assert 3.0 + 0.9 <= left[0]["t_mission"] <= 3.0 + 1.2, left
-    assert "OFFBOARD_LOST" in fly_says and fly_code != ExitCode.OK, fly_says
-    own = summary["px4"]["own_flight"]
-    assert own["engagements"][0]["nav_state"] == "AUTO_LAND", own
-    assert abs(own["engagements"][0]["t_mission"] - left[0]["t_mission"]) <= 0.05
-    assert summary["flown_by"].startswith("PX4 ") and own["steps"] > 50
-    assert summary["outcome"] == "crashed" and sitl_code == ExitCode.CRASHED
