@@ -44,6 +44,7 @@ bench-flight-load: $(STAMPS)/build
 
 .PHONY: bench-link-flights
 LINK_FLIGHTS_N ?= 4
-## bench-link-flights: LINK_FLIGHTS_N README flights over each autopilot link (MAVLink, PX4 uXRCE-DDS at stock and at the loop's rate)
+LINK_FLIGHTS_LOADS ?= 0 2
+## bench-link-flights: LINK_FLIGHTS_N README flights over each autopilot link (MAVLink, PX4 uXRCE-DDS at stock and at the loop's rate), idle and with stress-ng --cpu 2
 bench-link-flights: $(STAMPS)/build
-	$(PY) benchmarks/link_flight_study.py --n $(LINK_FLIGHTS_N)
+	$(PY) benchmarks/link_flight_study.py --n $(LINK_FLIGHTS_N) --loads $(LINK_FLIGHTS_LOADS)

@@ -19,6 +19,7 @@ autopilot's attitude, and the position error's L2 over the flown rows beside ``t
 Per link: the completion rate with its Wilson 95 % interval.
 
     .venv/bin/python benchmarks/link_flight_study.py --n 4          # ~10 min
+    .venv/bin/python benchmarks/link_flight_study.py --n 4 --loads 0 2   # and each with stress-ng --cpu 2
     .venv/bin/python benchmarks/link_flight_study.py --n 1 --links px4-dds@150 --no-write
 
 Nothing here runs in the test suite.
@@ -40,7 +41,7 @@ import numpy as np
 
 ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT / "benchmarks"))
-from flight_load_study import CONFIG, FLY_TIMEOUT_S, SCENARIO, SITL_S, free_port, row, tiltmrac, wilson  # noqa: E402
+from flight_load_study import CONFIG, FLY_TIMEOUT_S, SCENARIO, SITL_S, free_port, row, stress_ng, tiltmrac, wilson  # noqa: E402
 from machine import cpu_name, write_section  # noqa: E402
 
 BEGIN, END = "<!-- link-flights:begin -->", "<!-- link-flights:end -->"
@@ -52,9 +53,12 @@ LINKS = {
 }
 
 
-def fly_once(work: Path, link: str, domain: int) -> dict:
-    """One README flight over ``link`` (a key of LINKS); the study's row."""
+def fly_once(work: Path, link: str, domain: int, cpus: int = 0, stress: str | None = None) -> dict:
+    """One README flight over ``link`` (a key of LINKS) with ``cpus`` cores of stress-ng (the path
+    ``stress``) busy throughout; the study's row."""
     ap, mc, pty = free_port(), free_port(), str(work / "servos")
+    load = (subprocess.Popen([stress, "--cpu", str(cpus), "--timeout", f"{int(SITL_S + 30)}s", "--quiet"],
+                             stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL) if cpus and stress else None)
     sitl_args, fly_sets = LINKS[link]
     if not sitl_args:
         sitl_args = ["--autopilot", f"udpout:127.0.0.1:{ap}"]
@@ -76,9 +80,10 @@ def fly_once(work: Path, link: str, domain: int) -> dict:
         sitl.kill()
         return {"completed": False, "cause": "timeout"}
     finally:
-        if sitl.poll() is None:
-            sitl.kill()
-            sitl.wait()
+        for p in (sitl, load):
+            if p is not None and p.poll() is None:
+                p.kill()
+                p.wait()
     return {**row(work / "flight", fly, out), **log_figures(work / "flight")}
 
 
@@ -122,7 +127,8 @@ def section(rows: dict, sim_L2: float, load_start: float, load_end: float) -> st
              f"{load_end:.2f} at the end. Each flight: the README's `sitl` + `fly` (30 s of the mission through "
              "the rope's jerk, then the landing), one after another; `mavlink` with ATTITUDE at 150 Hz, "
              "`px4-dds` with PX4 1.17's stock 100 Hz on its state topics, `px4-dds@150` with them at the "
-             f"loop's rate. `tiltmrac simulate` of the mission: pos_err_L2 {sim_L2:.4f} m s^½.", "",
+             "loop's rate; `+ stress-ng --cpu N`: N cores of stress-ng (Debian's) busy for the whole flight. "
+             f"`tiltmrac simulate` of the mission: pos_err_L2 {sim_L2:.4f} m s^½.", "",
              "| link | flights | completed | rate (Wilson 95 %) |", "|---|---|---|---|"]
     for link, rs in rows.items():
         k = sum(r["completed"] for r in rs)
@@ -146,23 +152,27 @@ def main(argv=None) -> int:
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     ap.add_argument("--n", type=int, default=4, help="flights per link (default 4)")
     ap.add_argument("--links", nargs="+", default=list(LINKS), choices=list(LINKS), help="links to fly (default all)")
+    ap.add_argument("--loads", type=int, nargs="+", default=[0], help="stress-ng --cpu values per link (default 0)")
     ap.add_argument("--no-write", action="store_true", help="print the section instead of writing BENCHMARKS.md")
     args = ap.parse_args(argv)
+    stress = stress_ng() if any(args.loads) else None
     load_start = os.getloadavg()[0]
     sim_L2 = simulated_pos_err_L2()
     rows: dict = {}
     with tempfile.TemporaryDirectory(prefix="link-flights-") as tmp:
         for link in args.links:
-            rows[link] = []
-            for i in range(args.n):
-                work = Path(tmp) / f"{link}-{i}"
-                work.mkdir()
-                domain = 100 + zlib.crc32(str(work).encode()) % 100       # its own DDS domain (0..232)
-                t0 = time.monotonic()
-                r = fly_once(work, link, domain)
-                rows[link].append(r)
-                print(f"{link} flight {i + 1}/{args.n}: {'completed' if r['completed'] else r['cause']} "
-                      f"({time.monotonic() - t0:.0f} s)", flush=True)
+            for cpus in args.loads:
+                name = link + (f" + stress-ng --cpu {cpus}" if cpus else "")
+                rows[name] = []
+                for i in range(args.n):
+                    work = Path(tmp) / f"{link}-{cpus}-{i}"
+                    work.mkdir()
+                    domain = 100 + zlib.crc32(str(work).encode()) % 100       # its own DDS domain (0..232)
+                    t0 = time.monotonic()
+                    r = fly_once(work, link, domain, cpus, stress)
+                    rows[name].append(r)
+                    print(f"{name} flight {i + 1}/{args.n}: {'completed' if r['completed'] else r['cause']} "
+                          f"({time.monotonic() - t0:.0f} s)", flush=True)
     text = section(rows, sim_L2, load_start, os.getloadavg()[0])
     if not args.no_write:
         write_section(text, BEGIN, END)

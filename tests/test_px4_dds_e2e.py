@@ -60,11 +60,10 @@ def fly_dds(tmp_path, domain, duration, faults=(), mission_s=None, state_rate_hz
 
 
 def test_the_readme_mission_flies_over_dds_and_ends_disarmed(tmp_path, dds_domain):
-    """The README's DDS flight, PX4's state topics at the loop's rate, up to the rope's jerk: 9 s of the
-    mission (take-off, hover, the start of the move), then the landing, and PX4 disarmed at the end. The
-    whole 30 s mission over DDS is measured, not tested: it does not complete every time yet
-    (benchmarks/link_flight_study.py, docs/px4-dds.md), and a test must not be lucky."""
-    summary, events, sitl = fly_dds(tmp_path, dds_domain, duration=25.0, mission_s=9.0, state_rate_hz=150)
+    """The README's DDS flight, PX4's state topics at the loop's rate: the whole 30 s mission through the
+    rope's jerk, the landing, and PX4 disarmed at the end. benchmarks/link_flight_study.py: 12 of 12 such
+    flights completed, 6 of them with stress-ng --cpu 2 running (BENCHMARKS.md, docs/px4-dds.md)."""
+    summary, events, sitl = fly_dds(tmp_path, dds_domain, duration=50.0, state_rate_hz=150)
     assert summary["outcome"] == "OK" and summary["failsafe_bits"] == 0
     m = json.loads((tmp_path / "run" / "metrics.json").read_text())
     assert m["completed"] and all(m[k] is not None for k in ("pos_err_L2", "e_L2", "h_min"))
