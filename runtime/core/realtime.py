@@ -6,6 +6,7 @@ the functions fall back quietly and say what they got, so a flight logs how it w
 from __future__ import annotations
 
 import os
+from collections.abc import Collection
 from typing import Any
 
 __all__ = ["RT_PRIORITY", "NICE", "scheduling", "restore_scheduling", "raise_priority", "threads_named"]
@@ -57,7 +58,7 @@ def raise_priority(priority: int = RT_PRIORITY, tid: int = 0) -> str:
         return f"unchanged ({why}; {err})"
 
 
-def threads_named(names) -> dict[str, list[int]]:
+def threads_named(names: Collection[str]) -> dict[str, list[int]]:
     """This process's threads whose name (Linux /proc/self/task/TID/comm) is one of names: name ->
     thread ids; empty where /proc is not there."""
     found: dict[str, list[int]] = {}
