@@ -7,7 +7,9 @@ The expected bytes are computed here from the field lists of PX4/px4_msgs ``msg/
 endian at an offset from the payload's start that is a multiple of its primitive's size (1, 2,
 4 or 8), arrays as their elements, bool as one byte. Cyclone's serializer is only what is tested.
 """
+import json
 import math
+import os
 import struct
 import subprocess
 import sys
@@ -309,3 +311,30 @@ def test_the_suite_and_its_child_processes_discover_on_loopback_only():
                              "print('cyclonedds' in sys.modules)"], capture_output=True, text=True, check=True)
     assert before.stdout.strip() == "False"                # set before anything imports cyclonedds
     assert 'multicast="false"' in dds.LOOPBACK_CONFIG and "<AllowMulticast>false</AllowMulticast>" in dds.LOOPBACK_CONFIG
+
+
+def test_cyclones_data_path_threads_are_found_and_raised(dds_domain):
+    """The thread names of dds.DATA_PATH_THREADS exist in this libddsc (a rename would leave the
+    DDS flights' data path at ordinary priority, silently), and raise_data_path_priority gives
+    each what the system permits: SCHED_FIFO where the loop gets it. In a process of its own, so
+    that this one's threads keep their scheduling."""
+    code = textwrap.dedent(f"""
+        import json, os
+        from tiltmrac.runtime.core.realtime import raise_priority
+        from tiltmrac.runtime.link import dds
+        p = dds.Participant({dds_domain})
+        p.reader("vehicle_attitude", "1.17", dds.companion_reader_qos())
+        got = dds.raise_data_path_priority()
+        loop = raise_priority()
+        policies = {{k: os.sched_getscheduler(int(k.split()[1])) for k in got}}
+        print(json.dumps(dict(got=got, loop=loop, policies=policies)))
+        p.close()
+    """)
+    r = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=60)
+    assert r.returncode == 0, r.stderr[-2000:]
+    out = json.loads(r.stdout.strip().splitlines()[-1])
+    names = {k.split()[0] for k in out["got"]}
+    assert {"recv", "dq.user"} <= names, out
+    if out["loop"].startswith("SCHED_FIFO"):           # permitted here: every data-path thread has it too
+        assert set(out["got"].values()) == {out["loop"]}, out
+        assert set(out["policies"].values()) == {os.SCHED_FIFO}, out
