@@ -3,6 +3,8 @@
 // solved by cpp/tr_bvls.c over the generated Q, and the locked (untilted) one.
 #include "kernel_call.hpp"
 
+#include <algorithm>
+
 extern "C" {
 #include "tr_allocation.h"
 #include "tr_dims.h"
@@ -89,12 +91,17 @@ py::tuple allocate_locked(py::handle u_, py::handle Lx, py::handle Ly, py::handl
   return py::make_tuple(store(T, {4}), store(al, {4}));
 }
 
-// The structured RK4 steps of cpp/tr_mrac_step.c, as the controller calls them.
-py::object structured_rk4(bool law46, py::handle theta_hat_, py::handle e_, py::handle phi_, py::handle theta_bar_,
-                          py::handle P_, py::handle M_, py::handle gamma_, py::handle h_max_, py::handle sigma_,
-                          py::handle p_, py::handle dt_) {
-  const char* fn = law46 ? "mrac_rk4_structured" : "emod_rk4_structured";
-  casadi_real th[TR_NTHETA], e[TR_NE], phi[TR_NPHI], tb[TR_NTHETA], P[TR_NE * TR_NE], M[TR_NE * TR_NE], gamma[TR_NPHI], h_max = 0, sigma, p = 1, dt, next[TR_NTHETA];
+// The RK4 steps of cpp/tr_mrac_step.c as the controller calls them: the structured loops (every
+// stage over the entries), or with span the span path of a uniform Gamma (D-35); blocks adapts only
+// the D-19 blocks (the other entries are copied).
+py::object mrac_step(bool law46, bool span, bool blocks, py::handle theta_hat_, py::handle e_, py::handle phi_,
+                     py::handle theta_bar_, py::handle P_, py::handle M_, py::handle gamma_, py::handle h_max_,
+                     py::handle sigma_, py::handle p_, py::handle dt_) {
+  const char* fn = span ? (law46 ? "mrac_rk4_span" : "emod_rk4_span")
+                        : (law46 ? "mrac_rk4_structured" : "emod_rk4_structured");
+  casadi_real th[TR_NTHETA], e[TR_NE], phi[TR_NPHI], tb[TR_NTHETA] = {0}, P[TR_NE * TR_NE], M[TR_NE * TR_NE],
+      gamma[TR_NPHI], h_max = 0, sigma, p = 1, dt, next[TR_NTHETA], inv_gamma[TR_NPHI];
+  const int block = blocks ? 1 : 0;
   load(theta_hat_, fn, "theta_hat", {TR_NPHI, TR_NTHETA_COLS}, th);
   load(e_, fn, "e", {TR_NE}, e);
   load(phi_, fn, "phi", {TR_NPHI}, phi);
@@ -107,37 +114,68 @@ py::object structured_rk4(bool law46, py::handle theta_hat_, py::handle e_, py::
   load(sigma_, fn, "sigma", {}, &sigma);
   if (law46) load(p_, fn, "p", {}, &p);
   load(dt_, fn, "dt", {}, &dt);
+  for (int i = 0; i < TR_NPHI; ++i) inv_gamma[i] = 1 / gamma[i];
+  if (span && !tr_mrac_gamma_uniform(gamma)) fail(fn, "gamma", "must be uniform (gamma_i all equal) on the span path");
+  if (span && blocks)
+    for (int j = 0; j < TR_NTHETA_COLS; ++j)
+      for (int i = 0; i < TR_NPHI; ++i)
+        if (((i < TR_NPHI_TRAN) != (j < 3)) && (law46 ? th[i + TR_NPHI * j] != tb[i + TR_NPHI * j] : th[i + TR_NPHI * j] != 0))
+          fail(fn, "theta_hat", "must be zero off the D-19 blocks (less theta_bar for (46)) with blocks=True");
   tr_mrac_invariants iv;
   tr_mrac_work wk;
   tr_mrac_step_invariants(e, P, M, sigma, p, &iv);
   if (!law46) {
-    tr_mrac_rk4_47(0, th, phi, gamma, &iv, dt, next, &wk);
+    if (span) {
+      casadi_real delta[2] = {0, 0}, w;
+      tr_mrac_span_rk4_47(gamma[0], iv.c_emod, dt, delta);
+      tr_mrac_span_rebuild_47(block, th, tb, phi, iv.a, delta, inv_gamma[0], next, &w);
+    } else {
+      tr_mrac_rk4_47(block, th, phi, gamma, &iv, dt, next, &wk);
+    }
     return store(next, {TR_NPHI, TR_NTHETA_COLS});
   }
-  casadi_real inv_gamma[TR_NPHI], s_end;
-  for (int i = 0; i < TR_NPHI; ++i) inv_gamma[i] = 1 / gamma[i];
-  const casadi_real s0 = tr_mrac_gain_weight(0, th, tb, inv_gamma);
-  const casadi_real h_min = tr_mrac_rk4_46(0, th, s0, phi, tb, gamma, inv_gamma, h_max, &iv, dt, next, &s_end, &wk);
+  const casadi_real s0 = tr_mrac_gain_weight(block, th, tb, inv_gamma);
+  casadi_real h_min, s_end;
+  if (span) {
+    casadi_real w[TR_NTHETA_COLS], u[TR_NTHETA_COLS], delta[3] = {0, 0, 0};
+    tr_mrac_span sp;
+    tr_mrac_adaptive_w(th, tb, phi, w);  // -w = Phi^T dTheta, as the controller has it
+    for (int j = 0; j < TR_NTHETA_COLS; ++j) u[j] = -w[j];
+    tr_mrac_span_gram(block, s0, u, phi, gamma[0], iv.a, iv.b, &sp);
+    h_min = tr_mrac_span_rk4_46(&sp, h_max, &iv, dt, delta);
+    std::copy(th, th + TR_NTHETA, next);
+    tr_mrac_span_rebuild_46(block, next, tb, phi, iv.a, iv.b, delta);
+  } else {
+    h_min = tr_mrac_rk4_46(block, th, s0, phi, tb, gamma, inv_gamma, h_max, &iv, dt, next, &s_end, &wk);
+  }
   return py::make_tuple(store(next, {TR_NPHI, TR_NTHETA_COLS}), store(&h_min, {}));
 }
 
 }  // namespace
 
 void bind_allocation(py::module_& m) {
-  m.def("mrac_rk4_structured",
-        [](py::handle th, py::handle e, py::handle phi, py::handle tb, py::handle P, py::handle M, py::handle g,
-           py::handle h, py::handle s, py::handle p, py::handle dt) {
-          return structured_rk4(true, th, e, phi, tb, P, M, g, h, s, p, dt);
-        },
-        py::arg("theta_hat"), py::arg("e"), py::arg("phi"), py::arg("theta_bar"), py::arg("P"), py::arg("M"),
-        py::arg("gamma"), py::arg("h_max"), py::arg("sigma"), py::arg("p"), py::arg("dt"),
-        "mrac_rk4 through the structured loops of cpp/tr_mrac_step.c (what the controller runs).");
-  m.def("emod_rk4_structured",
-        [](py::handle th, py::handle e, py::handle phi, py::handle P, py::handle g, py::handle s, py::handle dt) {
-          return structured_rk4(false, th, e, phi, py::none(), P, py::none(), g, py::none(), s, py::none(), dt);
-        },
-        py::arg("theta_hat"), py::arg("e"), py::arg("phi"), py::arg("P"), py::arg("gamma"), py::arg("sigma"),
-        py::arg("dt"), "emod_rk4 through the structured loops of cpp/tr_mrac_step.c.");
+  for (const bool span : {false, true}) {
+    const char* how = span ? "through the span path of a uniform Gamma (cpp/tr_mrac_step.c, D-35; what the controller "
+                             "runs when every gamma_i is equal)"
+                           : "through the structured loops of cpp/tr_mrac_step.c (what the controller runs for a "
+                             "general diagonal Gamma)";
+    m.def(span ? "mrac_rk4_span" : "mrac_rk4_structured",
+          [span](py::handle th, py::handle e, py::handle phi, py::handle tb, py::handle P, py::handle M, py::handle g,
+                 py::handle h, py::handle s, py::handle p, py::handle dt, bool blocks) {
+            return mrac_step(true, span, blocks, th, e, phi, tb, P, M, g, h, s, p, dt);
+          },
+          py::arg("theta_hat"), py::arg("e"), py::arg("phi"), py::arg("theta_bar"), py::arg("P"), py::arg("M"),
+          py::arg("gamma"), py::arg("h_max"), py::arg("sigma"), py::arg("p"), py::arg("dt"), py::arg("blocks") = false,
+          (std::string("mrac_rk4 ") + how + "; blocks: only the D-19 blocks adapt.").c_str());
+    m.def(span ? "emod_rk4_span" : "emod_rk4_structured",
+          [span](py::handle th, py::handle e, py::handle phi, py::handle P, py::handle g, py::handle s, py::handle dt,
+                 bool blocks) {
+            return mrac_step(false, span, blocks, th, e, phi, py::none(), P, py::none(), g, py::none(), s, py::none(), dt);
+          },
+          py::arg("theta_hat"), py::arg("e"), py::arg("phi"), py::arg("P"), py::arg("gamma"), py::arg("sigma"),
+          py::arg("dt"), py::arg("blocks") = false,
+          (std::string("emod_rk4 ") + how + "; blocks: only the D-19 blocks adapt.").c_str());
+  }
   m.def("allocate", &allocate, py::arg("u"), py::arg("Lx"), py::arg("Ly"), py::arg("Lz"), py::arg("kT"),
         py::arg("equal_tilt"),
         "Thrusts T (4,) N and tilts alpha (4,) rad realizing u (5,) = [u5, u1, u2, u3, u4].\n\n"

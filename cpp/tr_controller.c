@@ -287,6 +287,9 @@ int tr_controller_init(tr_controller* c, const tr_params* par) {
   tr_transpose(par->I, 3, 3, c->I);
   for (i = 0; i < TR_NPHI; ++i) c->inv_gamma[i] = TR_C(1.0) / par->gamma[i];
   c->s_theta = tr_mrac_gain_weight(par->adapt == TR_ADAPT_BLOCKS, c->theta_hat, c->theta_bar, c->inv_gamma);
+  c->mrac_span = tr_mrac_gamma_uniform(par->gamma);
+  c->mrac_axis = tr_mrac_axis_coupled(c->P) && tr_mrac_axis_coupled(c->M);
+  for (i = 0; i < TR_NTHETA; ++i) c->theta_bar_max = TR_FMAX(c->theta_bar_max, TR_FABS(c->theta_bar[i]));
   c->v_tran_prev[2] = par->m * par->g;
   tr_hover_command(par, &c->last_good);
   c->last_good.h = par->h_max - c->s_theta; /* at e = 0 */
@@ -419,6 +422,65 @@ static int32_t tr_advance_mrac(tr_controller* c, const casadi_real* phi, const t
   return TR_WARN_BARRIER_STEP;
 }
 
+/* (46) on the span path (Gamma = gamma 1, D-35): the step and its 2..16 substeps in the three span
+ * coordinates, then one pass rebuilds Theta_hat; the same checks as tr_advance_mrac, the end state's
+ * and the step's weights from the Gram matrix. w (6,) is (36) at theta_hat: -w = Phi^T dTheta. */
+static int32_t tr_advance_mrac_span(tr_controller* c, const casadi_real* phi, const tr_mrac_invariants* iv,
+                                    casadi_real s0, const casadi_real* w) {
+  const tr_params* p = &c->par;
+  const int block = p->adapt == TR_ADAPT_BLOCKS;
+  casadi_real u[TR_NTHETA_COLS];
+  tr_mrac_span sp;
+  int n, k, i;
+  for (i = 0; i < TR_NTHETA_COLS; ++i) u[i] = -w[i];
+  tr_mrac_span_gram(block, s0, u, phi, p->gamma[0], iv->a, iv->b, &sp);
+  for (n = 1; n <= 16; n *= 2) {
+    casadi_real delta[3] = {TR_C(0.0), TR_C(0.0), TR_C(0.0)}, end[3], s;
+    int ok = 1;
+    for (k = 0; k < n && ok; ++k) {
+      const casadi_real h_min = tr_mrac_span_rk4_46(&sp, p->h_max, iv, p->dt / (casadi_real)n, delta);
+      end[0] = TR_C(1.0) + delta[0], end[1] = delta[1], end[2] = delta[2];
+      ok = h_min > TR_C(0.0) && p->h_max - iv->eMe - tr_mrac_span_weight(&sp, end) > TR_C(0.0) && tr_finite(delta, 3);
+    }
+    if (!ok) continue;
+    if (!(tr_mrac_span_weight(&sp, delta) <= TR_C(4.0) * p->h_max)) return TR_ERR_ADAPT_STEP; /* tr_step_admissible */
+    /* an end state that could overflow counts as non-finite, as in tr_advance_mrac; otherwise the
+       rebuild cannot fail and writes theta_hat in place */
+    if (!isfinite(TR_C(4.0) * tr_mrac_span_bound_46(&sp, c->theta_bar_max, iv->a, iv->b, delta))) continue;
+    s = tr_mrac_span_weight(&sp, end);
+    tr_mrac_span_rebuild_46(block, c->theta_hat, c->theta_bar, phi, iv->a, iv->b, delta);
+    c->s_theta = s;
+    return n > 1 ? TR_WARN_BARRIER_SUBSTEP : 0;
+  }
+  return TR_WARN_BARRIER_STEP;
+}
+
+/* (47): one RK4 step; TR_ERR_NUMERIC for a non-finite Theta_hat, TR_ERR_ADAPT_STEP for a step beyond
+ * tr_step_admissible's bound (Theta_hat kept for both). On the span path (D-35) the step is taken in
+ * two coordinates and one pass rebuilds Theta_hat with its gain weight and the step's. */
+static int32_t tr_advance_emod(tr_controller* c, const casadi_real* phi, const tr_mrac_invariants* iv) {
+  const tr_params* p = &c->par;
+  const int block = p->adapt == TR_ADAPT_BLOCKS;
+  casadi_real* next = c->theta_next;
+  casadi_real s, weight;
+  if (c->mrac_span) {
+    casadi_real delta[2] = {TR_C(0.0), TR_C(0.0)};
+    tr_mrac_span_rk4_47(p->gamma[0], iv->c_emod, p->dt, delta);
+    s = tr_mrac_span_rebuild_47(block, c->theta_hat, c->theta_bar, phi, iv->a, delta, c->inv_gamma[0], next, &weight);
+    /* a non-finite entry makes both sums inf or NaN; only then is the entry check needed */
+    if (!(isfinite(s) && isfinite(weight)) && !tr_finite(next, TR_NTHETA)) return TR_ERR_NUMERIC;
+    if (!(weight <= TR_C(4.0) * p->h_max)) return TR_ERR_ADAPT_STEP;
+  } else {
+    tr_mrac_rk4_47(block, c->theta_hat, phi, p->gamma, iv, p->dt, next, &c->mrac_work);
+    if (!tr_finite(next, TR_NTHETA)) return TR_ERR_NUMERIC;
+    if (!tr_step_admissible(c, next)) return TR_ERR_ADAPT_STEP;
+    s = tr_mrac_gain_weight(block, next, c->theta_bar, c->inv_gamma);
+  }
+  memcpy(c->theta_hat, next, sizeof c->theta_hat);
+  c->s_theta = s;
+  return 0;
+}
+
 static void tr_propeller_state(tr_controller* c, const tr_meas* m, casadi_real* prop) {
   int i;
   for (i = 0; i < 4; ++i) {
@@ -467,7 +529,7 @@ int32_t tr_controller_step(tr_controller* c, casadi_real t, const tr_meas* meas,
   if (p->law == TR_LAW_NONE) {
     for (i = 0; i < 6; ++i) w[i] = TR_C(0.0);
   } else {
-    tr_mrac_adaptive_w(c->theta_hat, c->theta_bar, phi, w);
+    tr_mrac_adaptive_w_rows(p->adapt == TR_ADAPT_BLOCKS, c->theta_hat, c->theta_bar, phi, w); /* D-19: zero off the blocks */
   }
   tr_propeller_state(c, meas, prop);
   {
@@ -493,7 +555,7 @@ int32_t tr_controller_step(tr_controller* c, casadi_real t, const tr_meas* meas,
     status |= TR_WARN_UNREALIZED;
 
   /* h, V, |dTheta| at the sample, then Theta_hat by one RK4 step */
-  tr_mrac_step_invariants(e, c->P, c->M, p->sigma, p->p, &iv);
+  (c->mrac_axis ? tr_mrac_step_invariants_axis : tr_mrac_step_invariants)(e, c->P, c->M, p->sigma, p->p, &iv);
   s0 = c->s_theta;
   {
     const casadi_real s = s0, h = p->h_max - iv.eMe - s;
@@ -505,16 +567,12 @@ int32_t tr_controller_step(tr_controller* c, casadi_real t, const tr_meas* meas,
     if (!(h > TR_C(0.0))) status |= TR_WARN_OUTSIDE_BARRIER;
   }
   if (p->law == TR_LAW_MRAC && !(status & TR_WARN_OUTSIDE_BARRIER)) {
-    const int32_t adv = tr_advance_mrac(c, phi, &iv, s0);
+    const int32_t adv = c->mrac_span ? tr_advance_mrac_span(c, phi, &iv, s0, w) : tr_advance_mrac(c, phi, &iv, s0);
     if (adv & TR_ERR_MASK) return tr_hold(c, adv, cmd);
     status |= adv;
   } else if (p->law == TR_LAW_EMOD) {
-    casadi_real* next = c->theta_next;
-    tr_mrac_rk4_47(p->adapt == TR_ADAPT_BLOCKS, c->theta_hat, phi, p->gamma, &iv, p->dt, next, &c->mrac_work);
-    if (!tr_finite(next, TR_NTHETA)) return tr_hold(c, TR_ERR_NUMERIC, cmd);
-    if (!tr_step_admissible(c, next)) return tr_hold(c, TR_ERR_ADAPT_STEP, cmd);
-    memcpy(c->theta_hat, next, sizeof c->theta_next);
-    c->s_theta = tr_mrac_gain_weight(p->adapt == TR_ADAPT_BLOCKS, c->theta_hat, c->theta_bar, c->inv_gamma);
+    const int32_t adv = tr_advance_emod(c, phi, &iv);
+    if (adv & TR_ERR_MASK) return tr_hold(c, adv, cmd);
   }
 
   memcpy(cmd->T, T, sizeof T);

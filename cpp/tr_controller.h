@@ -40,6 +40,10 @@ typedef struct {
   casadi_real KP[TR_NQ * TR_NQ], KD[TR_NQ * TR_NQ], I[3 * 3];
   casadi_real inv_gamma[TR_NPHI];     /* 1 / gamma */
   casadi_real s_theta;                /* tr(dTheta^T Gamma^-1 dTheta) at theta_hat, kept with it */
+  int32_t mrac_axis;                  /* 1: P and M couple each axis only with itself (tr_mrac_axis_coupled) */
+  casadi_real theta_bar_max;          /* max |Theta_bar_ij|, for the span path's overflow bound */
+  int32_t mrac_span;                  /* 1: Gamma = gamma 1, (46)/(47) stepped in their span (D-35; set by init,
+                                         0 keeps the loops of every stage, as for a general diagonal Gamma) */
   casadi_real Q[TR_ALLOCATION_MATRIX_OUT_Q_NUMEL]; /* allocation matrix (29), column-major 5 x 8 */
   casadi_real locked_lu[16];          /* alloc LOCKED: LU factors of rows 1-4 of Q A(0) (tr_locked_factor) */
   int locked_perm[4];                 /* ... and their row permutation */

@@ -12,6 +12,8 @@ from __future__ import annotations
 
 import sympy as sp
 
+from .symbols import N_PHI_TRAN
+
 
 def reference_matrices(kp, kd):
     """A_ref (12, 12) and B (12, 6) of (25) for K_P = diag(kp), K_D = diag(kd)."""
@@ -131,7 +133,17 @@ def constrained_rhs_structured(theta_hat, e, phi, theta_bar, P, M, gamma, h_max,
     ePe, eMe, a, b, c = step_invariants(e, P, M, sigma, p)
     d = theta_hat - theta_bar
     s = gain_weight(d, gamma)
-    V = (ePe + s) / (h_max - eMe - s)
+    return structured_update(d, phi, a, b, c, gamma, barrier_of_weight(s, ePe, eMe, h_max))
+
+
+def barrier_of_weight(s, ePe, eMe, h_max):
+    """(39) V = (ePe + s) / (h_max - eMe - s) from the gain weight s (the step's only moving scalar)."""
+    return (ePe + s) / (h_max - eMe - s)
+
+
+def structured_update(d, phi, a, b, c, gamma, V) -> sp.Matrix:
+    """(46) element by element at dTheta = d for a given V: gamma_i (Phi_i eta_j - c d_ij) / (1 + V),
+    eta = a + V b (39, 6)."""
     eta_row = a + V * b
     return sp.Matrix(d.shape[0], d.shape[1],
                      lambda i, j: gamma[i] * (phi[i] * eta_row[j] - c * d[i, j]) / (1 + V))
@@ -142,3 +154,92 @@ def emod_invariants(e, P, sigma):
     (tr_mrac_step_invariants' a and c_emod; tests/test_mrac_invariants.py)."""
     a = error_weight(e, P)
     return a, sigma * norm(a)
+
+
+# ---------------------------------------------------------------------------------------------
+# The span of one RK4 step under a uniform Gamma = gamma 1_39 (decision D-35)
+# ---------------------------------------------------------------------------------------------
+def span_mask(block: bool, rows: int, cols: int):
+    """The 0/1 pattern (rows, cols) of the adapted entries: all, or with block the D-19 blocks
+    (rows < N_PHI_TRAN in columns 0..2, the other rows in columns 3..5)."""
+    return sp.Matrix(rows, cols, lambda i, j: 1 if not block or ((i < N_PHI_TRAN) == (j < 3)) else 0)
+
+
+def span_basis(d0, phi, a, b, mask):
+    """E0 = dTheta(t_k), E1 = mask o Phi a^T, E2 = mask o Phi b^T (each (39, 6)).
+
+    Within one step of (46) e and Phi are held, so with Gamma = gamma 1 and dTheta zero off the
+    mask (D-19) every stage state is c0 E0 + c1 E1 + c2 E2; (47) needs E0 = Theta_hat(t_k), E1."""
+    rows, cols = d0.shape
+    E1 = sp.Matrix(rows, cols, lambda i, j: mask[i, j] * phi[i] * a[j])
+    E2 = sp.Matrix(rows, cols, lambda i, j: mask[i, j] * phi[i] * b[j])
+    return d0, E1, E2
+
+
+def span_element(c, basis):
+    """sum_k c_k E_k."""
+    out = c[0] * basis[0]
+    for ck, Ek in zip(c[1:], basis[1:]):
+        out = out + ck * Ek
+    return out
+
+
+def span_gram(basis, gamma):
+    """G_kl = <E_k, E_l>_F / gamma (3, 3): the gain weight s of sum_k c_k E_k is c^T G c."""
+    n = len(basis)
+    return sp.Matrix(n, n, lambda k, l: sum(x * y for x, y in zip(basis[k], basis[l])) / gamma)
+
+
+def span_weight(c, G):
+    """s = c^T G c for the coordinates c (the gain weight tr(dTheta^T Gamma^-1 dTheta))."""
+    n = len(c)
+    return sum(c[k] * G[k, l] * c[l] for k in range(n) for l in range(n))
+
+
+def span_rates_46(c, V, csig, gamma):
+    """(46) in the span coordinates: dc/dt (3,) at c, where V is (39) at the gain weight s = c^T G c
+    (barrier_of_weight). dTheta' = gamma (Phi (a + V b)^T - csig dTheta) / (1 + V) on the mask, so
+    c0' = -gamma csig c0 / (1 + V), c1' = gamma (1 - csig c1) / (1 + V), c2' = gamma (V - csig c2) / (1 + V).
+    The coefficient map of the step, written once: the C (cpp/tr_mrac_step.c, tr_mrac_span_rates_46)
+    is its transcription, tests/test_mrac_span.py checks both. Plain arithmetic: works on SymPy
+    expressions and on floats."""
+    g = gamma / (1 + V)
+    return [-g * csig * c[0], g * (1 - csig * c[1]), g * (V - csig * c[2])]
+
+
+def span_rates_47(c, c_emod, gamma):
+    """(47) in the coordinates of Theta_hat = c0 Theta_hat(t_k) + c1 mask o Phi a^T:
+    c0' = -gamma c_emod c0, c1' = gamma (1 - c_emod c1) (linear, no barrier)."""
+    return [-gamma * c_emod * c[0], gamma * (1 - c_emod * c[1])]
+
+
+def emod_update(x, phi, a, c_emod, gamma) -> sp.Matrix:
+    """(47) in its invariants (emod_invariants): gamma_i (Phi_i a_j - c_emod x_ij) (39, 6)."""
+    return sp.Matrix(x.shape[0], x.shape[1], lambda i, j: gamma[i] * (phi[i] * a[j] - c_emod * x[i, j]))
+
+
+def span_claim_46(d0, phi, a, b, csig, gamma, V, block, c):
+    """The span claim of (46), as a residual: structured_update at the span element sum_k c_k E_k,
+    masked as D-19 projects it, minus sum_k c_k' E_k with c' = span_rates_46(c, V), times (1 + V).
+
+    Zero for every d0 (zero off the mask), Phi, a, b, csig, gamma, V and c when the claim holds,
+    so it is checked with all of them symbols (tests/test_mrac_span.py). Also returns the Gram
+    matrix G and the basis, for the companion identity gain_weight(sum c_k E_k) = c^T G c."""
+    rows, cols = d0.shape
+    mask = span_mask(block, rows, cols)
+    basis = span_basis(d0.multiply_elementwise(mask), phi, a, b, mask)
+    x = span_element(c, basis)
+    rhs = structured_update(x, phi, a, b, csig, [gamma] * rows, V).multiply_elementwise(mask)
+    rates = span_rates_46(c, V, csig, gamma)
+    return (rhs - span_element(rates, basis)) * (1 + V), span_gram(basis, gamma), basis
+
+
+def span_claim_47(theta0, phi, a, c_emod, gamma, block, c):
+    """The span claim of (47): emod_update at sum_k c_k E_k (E0 = Theta_hat(t_k) on the mask,
+    E1 = mask o Phi a^T), masked, minus sum_k c_k' E_k with c' = span_rates_47: zero for all symbols."""
+    rows, cols = theta0.shape
+    mask = span_mask(block, rows, cols)
+    basis = span_basis(theta0.multiply_elementwise(mask), phi, a, a, mask)[:2]
+    x = span_element(c, basis)
+    rhs = emod_update(x, phi, a, c_emod, [gamma] * rows).multiply_elementwise(mask)
+    return rhs - span_element(span_rates_47(c, c_emod, gamma), basis)

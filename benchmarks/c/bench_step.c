@@ -19,7 +19,10 @@
  * Theta_hat adapts in full (39 x 6, the paper's (46), as the NumPy and CasADi paths of step_bench.py);
  * --adapt=blocks selects the 117 entries of D-19 where tr_params has the adapt field.
  *
- * Modes (one line of JSON on stdout for each), after an optional --adapt=full|blocks:
+ * --path=general keeps the loops of every RK4 stage (tr_controller.mrac_span = 0) where the controller
+ * would take the span path of the uniform Gamma (D-35): the "before" of benchmarks/step_bench.py.
+ *
+ * Modes (one line of JSON on stdout for each), after the optional --adapt=full|blocks, --path=span|general:
  *   bench_step time  [n_steps [batches]]  median ns per step over batches (CLOCK_MONOTONIC)
  *   bench_step count [n_steps]            n_steps steps once from init (for callgrind)
  *   bench_step parts [n_steps [batches]]  isolated timings of the kernels of one step
@@ -31,6 +34,7 @@
  *   [-DBENCH_MRAC_ADAPTIVE_W when tr_controller.c computes w with tr_mrac_adaptive_w]
  *   [-DBENCH_HAVE_ADAPT when tr_params has the adapt field (D-19)]
  *   [-DBENCH_RK4_BLOCK_ARG when tr_mrac_rk4_46 takes a leading 'block' flag]
+ *   [-DBENCH_HAVE_SPAN when tr_controller has the mrac_span switch (D-35)]
  *   [-DBENCH_NO_PARTS leaves out the isolated kernel timings, which call kernel APIs directly:
  *    step_bench.py falls back to it when those APIs changed and the full build fails]
  */
@@ -94,6 +98,9 @@ static void bench_sample_at(int k, double dt, bench_sample* s) {
 
 /* --adapt=full|blocks (tr_params.adapt, when tr_controller.h has it: -DBENCH_HAVE_ADAPT) */
 static int g_adapt_full = 1;
+/* --path=general keeps the loops of every RK4 stage although Gamma is uniform (D-35's "before";
+ * tr_controller.mrac_span, where it exists: -DBENCH_HAVE_SPAN) */
+static int g_path_general = 0;
 
 static void bench_params(tr_params* p) {
   static const double kp[6] = {4.0, 7.0, 5.5, 35.0, 20.0, 60.0};
@@ -147,6 +154,9 @@ static void setup(int n) {
     fprintf(stderr, "tr_controller_init: invalid field '%s'\n", tr_controller_field_name(bad));
     exit(2);
   }
+#ifdef BENCH_HAVE_SPAN
+  if (g_path_general) g_init.mrac_span = 0;
+#endif
   g_seq = (bench_sample*)malloc(sizeof(bench_sample) * (size_t)n);
   if (!g_seq) exit(3);
   for (k = 0; k < n; ++k) bench_sample_at(k, p.dt, &g_seq[k]);
@@ -509,25 +519,37 @@ static int mode_parts(int n, int batches) { /* built without the isolated timing
 }
 #endif /* BENCH_NO_PARTS */
 
+static int usage(const char* prog) {
+  fprintf(stderr, "usage: %s [--adapt=full|blocks] [--path=span|general] time|count|parts|first|seq [n_steps (1..%d) [batches]]\n",
+          prog, MAX_STEPS);
+  return 1;
+}
+
 int main(int argc, char** argv) {
   const char* mode;
   int n, batches;
-  if (argc > 1 && !strncmp(argv[1], "--adapt=", 8)) {
-    g_adapt_full = !strcmp(argv[1] + 8, "full");
-    if (!g_adapt_full && strcmp(argv[1] + 8, "blocks")) argc = -1;
+  while (argc > 1 && !strncmp(argv[1], "--", 2)) {
+    if (!strncmp(argv[1], "--adapt=", 8)) {
+      g_adapt_full = !strcmp(argv[1] + 8, "full");
+      if (!g_adapt_full && strcmp(argv[1] + 8, "blocks")) return usage(argv[0]);
 #ifndef BENCH_HAVE_ADAPT
-    if (!g_adapt_full) argc = -1; /* this tr_params has no adapt field: always the full 39 x 6 */
+      if (!g_adapt_full) return usage(argv[0]); /* this tr_params has no adapt field: always the full 39 x 6 */
 #endif
+    } else if (!strncmp(argv[1], "--path=", 7)) {
+      g_path_general = !strcmp(argv[1] + 7, "general");
+      if (!g_path_general && strcmp(argv[1] + 7, "span")) return usage(argv[0]);
+#ifndef BENCH_HAVE_SPAN
+      if (g_path_general) return usage(argv[0]); /* no span path: every step is the general one */
+#endif
+    } else {
+      return usage(argv[0]);
+    }
     argv++, argc--;
   }
   mode = argc > 1 ? argv[1] : "time";
   n = argc > 2 ? atoi(argv[2]) : 1000;
   batches = argc > 3 ? atoi(argv[3]) : 300;
-  if (argc < 0 || n < 1 || n > MAX_STEPS || batches < 1) {
-    fprintf(stderr, "usage: %s [--adapt=full|blocks] time|count|parts|first|seq [n_steps (1..%d) [batches]]\n",
-            argv[0], MAX_STEPS);
-    return 1;
-  }
+  if (n < 1 || n > MAX_STEPS || batches < 1) return usage(argv[0]);
   setup(n);
   if (!strcmp(mode, "time")) return mode_time(n, batches);
   if (!strcmp(mode, "count")) return mode_count(n);
