@@ -328,35 +328,73 @@ class Profiled:
 HAND_C = ("cpp/tr_controller.c", "cpp/tr_allocation.c", "cpp/tr_bvls.c", "cpp/tr_mrac_step.c")
 
 
-def kernel_sources() -> list[Path]:
+def kernel_sources(root: Path = ROOT) -> list[Path]:
     """The generated/*.c whose kernel tr_controller.c or the harness names."""
-    text = (ROOT / "cpp" / "tr_controller.c").read_text() + HARNESS.read_text()
-    return [path for path in sorted((ROOT / "generated").glob("tr_*.c"))
+    text = (root / "cpp" / "tr_controller.c").read_text() + (root / HARNESS.relative_to(ROOT)).read_text()
+    return [path for path in sorted((root / "generated").glob("tr_*.c"))
             if re.search(rf"\b{re.escape(path.stem)}\b", text)]
 
 
-def have_adapt() -> bool:
+def have_adapt(root: Path = ROOT) -> bool:
     """tr_params has the adapt field (D-19: Theta_hat adapts in blocks or in full)."""
-    return any("TR_ADAPT_FULL" in p.read_text() for p in (ROOT / "cpp" / "tr_controller.h", ROOT / "generated" / "tr_interface.h"))
+    return any("TR_ADAPT_FULL" in p.read_text() for p in (root / "cpp" / "tr_controller.h", root / "generated" / "tr_interface.h"))
 
 
-def w_function() -> str:
+def have_span(root: Path = ROOT) -> bool:
+    """tr_controller has the mrac_span switch (D-35: the span path of a uniform Gamma)."""
+    return "mrac_span" in (root / "cpp" / "tr_controller.h").read_text()
+
+
+def w_function(root: Path = ROOT) -> str:
     """The function tr_controller_step computes w (36) with."""
-    text = (ROOT / "cpp" / "tr_controller.c").read_text()
-    return "tr_mrac_adaptive_w" if re.search(r"\btr_mrac_adaptive_w\s*\(", text) else "tr_adaptive_w"
+    text = (root / "cpp" / "tr_controller.c").read_text()
+    for name in ("tr_mrac_adaptive_w_rows", "tr_mrac_adaptive_w"):
+        if re.search(rf"\b{name}\s*\(", text):
+            return name
+    return "tr_adaptive_w"
 
 
-def compile_cmd(out: Path, opt: str = "-O2", parts: bool = True) -> list[str]:
-    rel = lambda p: str(Path(p).relative_to(ROOT))
-    defs = ["-DBENCH_MRAC_ADAPTIVE_W"] if w_function() == "tr_mrac_adaptive_w" else []
-    defs += ["-DBENCH_HAVE_ADAPT"] if have_adapt() else []
-    step_h = (ROOT / "cpp" / "tr_mrac_step.h").read_text()
+def compile_cmd(out: Path, opt: str = "-O2", parts: bool = True, root: Path = ROOT) -> list[str]:
+    """gcc command line of the harness over the sources under root (run with cwd = root)."""
+    rel = lambda p: str(Path(p).relative_to(root))
+    defs = ["-DBENCH_MRAC_ADAPTIVE_W"] if w_function(root) != "tr_adaptive_w" else []
+    defs += ["-DBENCH_HAVE_ADAPT"] if have_adapt(root) else []
+    defs += ["-DBENCH_HAVE_SPAN"] if have_span(root) else []
+    step_h = (root / "cpp" / "tr_mrac_step.h").read_text()
     defs += ["-DBENCH_RK4_BLOCK_ARG"] if re.search(r"tr_mrac_rk4_46\(\s*int\s+block", step_h) else []
     defs += [] if parts else ["-DBENCH_NO_PARTS"]
     defs += ["-DBENCH_SPIN_SIGNS=" + ",".join(f"{s:.1f}" for s in SPIN_SIGNS)]   # runtime/core/geometry.py's
     return (["gcc", "-std=c99", opt, "-g", "-Wall", "-Wextra", "-Igenerated", "-Icpp"] + defs
-            + [rel(HARNESS), *HAND_C] + [rel(p) for p in kernel_sources()]
+            + [str(HARNESS.relative_to(ROOT)), *HAND_C] + [rel(p) for p in kernel_sources(root)]
             + ["-lm", "-o", str(out)])
+
+
+#: the function that introduced the span path (D-35); the commit before it is the "before"
+SPAN_MARKER = "tr_mrac_span_gram"
+
+
+def before_commit() -> str | None:
+    """The commit just before the span path of D-35 entered cpp/tr_mrac_step.c (git's pickaxe),
+    or None outside a git checkout / before that change."""
+    out = subprocess.run(["git", "log", "--format=%H", "--reverse", "-S", SPAN_MARKER, "--", "cpp/tr_mrac_step.c"],
+                         cwd=ROOT, capture_output=True, text=True)
+    first = out.stdout.split()
+    if out.returncode != 0 or not first:
+        return None
+    rev = subprocess.run(["git", "rev-parse", "--short", first[0] + "^"], cwd=ROOT, capture_output=True, text=True)
+    return rev.stdout.strip() or None
+
+
+def build_before(rev: str, tmp: Path) -> Path:
+    """The harness of commit rev built from that commit's own cpp/, generated/ and benchmarks/c/."""
+    tree = tmp / f"before-{rev}"
+    tree.mkdir()
+    archive = subprocess.run(["git", "archive", "--format=tar", rev, "cpp", "generated", "benchmarks/c"],
+                             cwd=ROOT, capture_output=True, check=True).stdout
+    subprocess.run(["tar", "-x", "-C", str(tree)], input=archive, check=True)
+    binary = tmp / f"bench_step_{rev}"
+    subprocess.run(compile_cmd(binary, root=tree, parts=False), cwd=tree, check=True, capture_output=True)
+    return binary
 
 
 def sources_digest() -> str:
@@ -415,6 +453,30 @@ def run_callgrind(binary: Path, n: int, tmp: Path, pre: tuple = (), whole_progra
                     str(n)], check=True, capture_output=True, text=True, cwd=ROOT)
     whole_total, _ = callgrind_functions(whole, True)
     return {"n": n, "total": total, "per_step": total / n, "incl": incl, "excl": excl, "whole_total": whole_total}
+
+
+def measure_native(binary: Path, n: int, batches: int, tmp: Path, pre: tuple) -> dict:
+    """Median time and callgrind Ir per step of one configuration of a harness binary."""
+    return {"time": run_json([str(binary), *pre, "time", str(n), str(batches)]),
+            "cg": run_callgrind(binary, n, tmp, pre, whole_program=False)}
+
+
+def measure_paths(binary: Path, n: int, batches: int, tmp: Path, log) -> dict:
+    """Before and after the span path (D-35), both adapt settings: the commit before it (built from its
+    own sources), the general path of today's sources (--path=general) and the span path."""
+    out = {}
+    adapts = ("full", "blocks") if have_adapt() else ("full",)
+    rev = before_commit()
+    if rev:
+        log(f"the step before the span path: building commit {rev} ...")
+        old = build_before(rev, tmp)
+        out["before"] = {"rev": rev, **{a: measure_native(old, n, batches, tmp, (f"--adapt={a}",)) for a in adapts}}
+    if have_span():
+        log("the general path (--path=general) and the span path ...")
+        out["general"] = {a: measure_native(binary, n, batches, tmp, (f"--adapt={a}", "--path=general"))
+                          for a in adapts}
+        out["span"] = {a: measure_native(binary, n, batches, tmp, (f"--adapt={a}", "--path=span")) for a in adapts}
+    return out
 
 
 # --------------------------------------------------------------------------------------
@@ -522,7 +584,12 @@ def make_bench_runs_this() -> bool:
 # --------------------------------------------------------------------------------------
 # parts of one native step: (label, callgrind function, isolated-timing name in bench_step parts)
 NATIVE_PARTS = (
-    ("RK4 of (46), 4 stages over the 39x6 Theta_hat", "tr_mrac_rk4_46", "tr_mrac_rk4_46"),
+    ("RK4 of (46), 4 stages over the 39x6 Theta_hat (general path)", "tr_mrac_rk4_46", "tr_mrac_rk4_46"),
+    ("RK4 of (46) in its span: the Gram matrix (D-35)", "tr_mrac_span_gram", "tr_mrac_span_gram"),
+    ("RK4 of (46) in its span: 4 stages on 3 coordinates", "tr_mrac_span_rk4_46", "tr_mrac_span_rk4_46"),
+    ("RK4 of (46) in its span: one pass rebuilds Theta_hat", "tr_mrac_span_rebuild_46", "tr_mrac_span_rebuild_46"),
+    ("e^T P e, e^T M e, e^T P B, e^T M B (axis-coupled P, M)", "tr_mrac_step_invariants_axis",
+     "tr_mrac_step_invariants_axis"),
     ("beta (18)", "tr_beta", "tr_beta"),
     ("e^T P e, e^T M e, e^T P B, e^T M B", "tr_mrac_step_invariants", "tr_mrac_step_invariants"),
     ("w (36)", "W_FUNCTION", "W_FUNCTION"),
@@ -532,6 +599,45 @@ NATIVE_PARTS = (
     ("phi_ref (12)-(13)", "tr_phi_ref", "tr_phi_ref"),
     ("u (14), (16)", "tr_control_input", "tr_control_input"),
 )
+
+
+#: parts that only one path or one kind of P, M calls: left out of the table when absent
+OPTIONAL_PARTS = ("tr_mrac_rk4_46", "tr_mrac_span_gram", "tr_mrac_span_rk4_46", "tr_mrac_span_rebuild_46",
+                  "tr_mrac_step_invariants_axis", "tr_mrac_step_invariants")
+
+# targets of issue 14 (Ir per tr_controller_step, callgrind)
+TARGET_IR = {"full": 15000, "blocks": 12000}
+
+
+def render_paths(r: dict) -> list[str]:
+    """The before/after table of the span path (D-35)."""
+    paths = r.get("paths", {})
+    if not paths:
+        return []
+    us = lambda ns: f"{ns / 1000:,.2f}"
+    L = ["### Before and after the span path (D-35)", "",
+         "One `tr_controller_step`, the same sequence and parameters, counted by callgrind and timed as above. "
+         + (f"*Before*: commit `{paths['before']['rev']}` (the one before the span path entered "
+            "`cpp/tr_mrac_step.c`), built here from its own sources and harness. " if "before" in paths else "")
+         + "*General path*: today's sources with `--path=general` (`tr_controller.mrac_span = 0`: every RK4 stage "
+         "a pass over the entries, what a general diagonal Γ runs; it shares the axis-coupled invariants and w "
+         "over the adapted rows). *Span path*: what init picks for the uniform Γ = 2·1₃₉.", "",
+         "| adapt | configuration | Ir per step | native median (µs) | p10–p90 (µs) | target | result |",
+         "|---|---|---:|---:|---:|---|---|"]
+    for a in ("full", "blocks"):
+        rows = [(f"before (`{paths['before']['rev']}`)", paths.get("before", {}).get(a)),
+                ("general path", paths.get("general", {}).get(a)), ("span path", paths.get("span", {}).get(a))]
+        for label, m in rows:
+            if not m:
+                continue
+            ir, t = m["cg"]["per_step"], m["time"]
+            span = label == "span path"
+            target = f"≤ {TARGET_IR[a]:,} Ir" if span else "–"
+            result = ("**pass**" if ir <= TARGET_IR[a] else "**FAIL**") if span else "–"
+            L.append(f"| {a} | {label} | {ir:,.0f} | {us(t['median_ns'])} | {us(t['p10_ns'])}–{us(t['p90_ns'])} "
+                     f"| {target} | {result} |")
+    L.append("")
+    return L
 
 
 def render(r: dict) -> str:
@@ -600,6 +706,7 @@ def render(r: dict) -> str:
          f"CasADi {r['agree']['casadi_first']:.1e}; after {r['n_steps']} steps: `Controller` "
          f"{r['agree']['python_last']:.1e}, NumPy {r['agree']['numpy_last']:.1e}, "
          f"CasADi {r['agree']['casadi_last']:.1e} (N, rad).", "",
+         *render_paths(r),
          "### Where the native step goes", "",
          "Inclusive instructions per step of each function under `tr_controller_step` (callgrind), and the "
          "same kernel timed alone in `bench_step parts` (the step's inputs rebuilt from the sequence; the "
@@ -612,6 +719,8 @@ def render(r: dict) -> str:
     for label, fn, pname in NATIVE_PARTS:
         fn, pname = fn.replace("W_FUNCTION", r["w_function"]), pname.replace("W_FUNCTION", r["w_function"])
         ns = parts_ns.get(pname)
+        if fn not in cg["incl"] and fn in OPTIONAL_PARTS:
+            continue                       # a path this configuration does not take
         if fn not in cg["incl"]:
             L.append(f"| {label} | `{fn}` | inlined (in the glue) | – | {f1(ns) if ns is not None else '–'} |")
             continue
@@ -729,6 +838,7 @@ def main(argv=None) -> int:
             log("native, adapt = blocks (D-19) ...")
             r["native_blocks"] = run_json([str(binary), "--adapt=blocks", "time", str(n), str(b_native)])
             r["callgrind_blocks"] = run_callgrind(binary, n, tmp, ("--adapt=blocks",), whole_program=False)
+        r["paths"] = measure_paths(binary, n, b_native, tmp, log)
     r["native"], r["native_o3"], r["parts"], r["callgrind"] = nat, nat_o3, parts, cg
     so, nf = nat["status_or"], nat["flagged_steps_per_batch"]
     r["status_text"] = ("every step nominal (status 0)" if so == 0 else
