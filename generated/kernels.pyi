@@ -1,6 +1,6 @@
 # GENERATED FILE - DO NOT EDIT BY HAND. Regenerate: make derive
 # Template: derive/codegen/templates/kernels.pyi.jinja
-# Inputs:   derivation sha256 982ca5934b482b80 over derive/interface.py, derive/symbols.py,
+# Inputs:   derivation sha256 2927f6cf7395e402 over derive/interface.py, derive/symbols.py,
 #           derive/codegen/render_interface.py, derive/codegen/generate.py, cpp/bind_allocation.pyi,
 #           cpp/bind_controller.pyi, cpp/sim/bind_sim.pyi; manifest entries rotation,
 #           euler_rates_matrix, euler_rates_matrix_dot, body_rates, mass_matrix, vehicle_inertia,
@@ -164,11 +164,17 @@ def allocate_bounded(u: Array, Lx: float, Ly: float, Lz: float, kT: float, T_max
 def allocate_locked(u: Array, Lx: float, Ly: float, Lz: float, kT: float) -> tuple[Array, Array]:
     """alpha = 0; T solves the rows [F_z, M_x, M_y, M_z] of Q A(0) T = u (u5 ignored, T not saturated)."""
 
-def mrac_rk4_structured(theta_hat: Array, e: Array, phi: Array, theta_bar: Array, P: Array, M: Array, gamma: Array, h_max: float, sigma: float, p: float, dt: float) -> tuple[Array, float]:
-    """mrac_rk4 through the structured loops of cpp/tr_mrac_step.c (what the controller runs)."""
+def mrac_rk4_structured(theta_hat: Array, e: Array, phi: Array, theta_bar: Array, P: Array, M: Array, gamma: Array, h_max: float, sigma: float, p: float, dt: float, blocks: bool = False) -> tuple[Array, float]:
+    """mrac_rk4 through the structured loops of cpp/tr_mrac_step.c (the controller's for a general diagonal Gamma)."""
 
-def emod_rk4_structured(theta_hat: Array, e: Array, phi: Array, P: Array, gamma: Array, sigma: float, dt: float) -> Array:
+def emod_rk4_structured(theta_hat: Array, e: Array, phi: Array, P: Array, gamma: Array, sigma: float, dt: float, blocks: bool = False) -> Array:
     """emod_rk4 through the structured loops of cpp/tr_mrac_step.c."""
+
+def mrac_rk4_span(theta_hat: Array, e: Array, phi: Array, theta_bar: Array, P: Array, M: Array, gamma: Array, h_max: float, sigma: float, p: float, dt: float, blocks: bool = False) -> tuple[Array, float]:
+    """mrac_rk4 through the span path of a uniform Gamma (D-35; the controller's when every gamma_i is equal)."""
+
+def emod_rk4_span(theta_hat: Array, e: Array, phi: Array, P: Array, gamma: Array, sigma: float, dt: float, blocks: bool = False) -> Array:
+    """emod_rk4 through the span path of a uniform Gamma (D-35)."""
 
 # cpp/bind_controller.pyi
 PARAM_RANGES: dict[str, dict]  # field -> lo, hi, lo_open, hi_open, scope ("entries" | "diagonal"), unit, why

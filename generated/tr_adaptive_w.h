@@ -7,10 +7,10 @@
  *              matrices column-major, as CasADi stores them
  * Total ops:   1209
  * Template:    derive/codegen/templates/kernel.h.jinja
- * Inputs:      derivation sha256 7a3e3e67a46e84d4 over derive/codegen/casadi_c.py,
+ * Inputs:      derivation sha256 f41971fbb6a90806 over derive/codegen/casadi_c.py,
  *              derive/codegen/generate.py, derive/codegen/sympy_to_casadi.py,
- *              derive/codegen/templates/_box.jinja, derive/mrac.py; manifest entry adaptive_w; sympy
- *              1.14.0, casadi 3.8.2, jinja2 3.1.6
+ *              derive/codegen/templates/_box.jinja, derive/mrac.py, derive/symbols.py; manifest entry
+ *              adaptive_w; sympy 1.14.0, casadi 3.8.2, jinja2 3.1.6
  * Regenerate:  make derive
  * ======================================================================== */
 #ifndef TR_ADAPTIVE_W_H

@@ -7,10 +7,10 @@
  *              matrices column-major, as CasADi stores them
  * Total ops:   1433
  * Template:    derive/codegen/templates/kernel.h.jinja
- * Inputs:      derivation sha256 6955e0bd7e9af0cc over derive/codegen/casadi_c.py,
+ * Inputs:      derivation sha256 695ff5b44e87064e over derive/codegen/casadi_c.py,
  *              derive/codegen/generate.py, derive/codegen/sympy_to_casadi.py,
- *              derive/codegen/templates/_box.jinja, derive/mrac.py; manifest entry constraint_h; sympy
- *              1.14.0, casadi 3.8.2, jinja2 3.1.6
+ *              derive/codegen/templates/_box.jinja, derive/mrac.py, derive/symbols.py; manifest entry
+ *              constraint_h; sympy 1.14.0, casadi 3.8.2, jinja2 3.1.6
  * Regenerate:  make derive
  * ======================================================================== */
 #ifndef TR_CONSTRAINT_H_H

@@ -7,10 +7,10 @@
  *              matrices column-major, as CasADi stores them
  * Total ops:   1951
  * Template:    derive/codegen/templates/kernel.h.jinja
- * Inputs:      derivation sha256 03c18033091d4478 over derive/codegen/casadi_c.py,
+ * Inputs:      derivation sha256 f643a30f1c902ac6 over derive/codegen/casadi_c.py,
  *              derive/codegen/generate.py, derive/codegen/sympy_to_casadi.py,
- *              derive/codegen/templates/_box.jinja, derive/mrac.py; manifest entry emod_rhs; sympy
- *              1.14.0, casadi 3.8.2, jinja2 3.1.6
+ *              derive/codegen/templates/_box.jinja, derive/mrac.py, derive/symbols.py; manifest entry
+ *              emod_rhs; sympy 1.14.0, casadi 3.8.2, jinja2 3.1.6
  * Regenerate:  make derive
  * ======================================================================== */
 #ifndef TR_EMOD_RHS_H

@@ -7,10 +7,10 @@
  *              matrices column-major, as CasADi stores them
  * Total ops:   236
  * Template:    derive/codegen/templates/kernel.h.jinja
- * Inputs:      derivation sha256 ce128a5ab8f61c23 over derive/codegen/casadi_c.py,
+ * Inputs:      derivation sha256 f2bdf6de0233b9c4 over derive/codegen/casadi_c.py,
  *              derive/codegen/generate.py, derive/codegen/sympy_to_casadi.py,
- *              derive/codegen/templates/_box.jinja, derive/mrac.py; manifest entry lyapunov_p; sympy
- *              1.14.0, casadi 3.8.2, jinja2 3.1.6
+ *              derive/codegen/templates/_box.jinja, derive/mrac.py, derive/symbols.py; manifest entry
+ *              lyapunov_p; sympy 1.14.0, casadi 3.8.2, jinja2 3.1.6
  * Regenerate:  make derive
  * ======================================================================== */
 #ifndef TR_LYAPUNOV_P_H

@@ -7,10 +7,10 @@
  *              matrices column-major, as CasADi stores them
  * Total ops:   25712
  * Template:    derive/codegen/templates/kernel.h.jinja
- * Inputs:      derivation sha256 177564918131a336 over derive/codegen/casadi_c.py,
+ * Inputs:      derivation sha256 32e6e402188eb0e0 over derive/codegen/casadi_c.py,
  *              derive/codegen/generate.py, derive/codegen/sympy_to_casadi.py,
- *              derive/codegen/templates/_box.jinja, derive/mrac.py; manifest entries constraint_h,
- *              mrac_rhs, mrac_rk4; sympy 1.14.0, casadi 3.8.2, jinja2 3.1.6
+ *              derive/codegen/templates/_box.jinja, derive/mrac.py, derive/symbols.py; manifest entries
+ *              constraint_h, mrac_rhs, mrac_rk4; sympy 1.14.0, casadi 3.8.2, jinja2 3.1.6
  * Regenerate:  make derive
  * ======================================================================== */
 #ifndef TR_MRAC_RK4_H
