@@ -435,19 +435,19 @@ static int32_t tr_advance_mrac_span(tr_controller* c, const casadi_real* phi, co
   for (i = 0; i < TR_NTHETA_COLS; ++i) u[i] = -w[i];
   tr_mrac_span_gram(block, s0, u, phi, p->gamma[0], iv->a, iv->b, &sp);
   for (n = 1; n <= 16; n *= 2) {
-    casadi_real delta[3] = {TR_C(0.0), TR_C(0.0), TR_C(0.0)}, end[3], s;
+    casadi_real delta[3] = {TR_C(0.0), TR_C(0.0), TR_C(0.0)}, end[3], s = s0;
     int ok = 1;
     for (k = 0; k < n && ok; ++k) {
       const casadi_real h_min = tr_mrac_span_rk4_46(&sp, p->h_max, iv, p->dt / (casadi_real)n, delta);
       end[0] = TR_C(1.0) + delta[0], end[1] = delta[1], end[2] = delta[2];
-      ok = h_min > TR_C(0.0) && p->h_max - iv->eMe - tr_mrac_span_weight(&sp, end) > TR_C(0.0) && tr_finite(delta, 3);
+      s = tr_mrac_span_weight(&sp, end);
+      ok = h_min > TR_C(0.0) && p->h_max - iv->eMe - s > TR_C(0.0) && tr_finite(delta, 3);
     }
     if (!ok) continue;
     if (!(tr_mrac_span_weight(&sp, delta) <= TR_C(4.0) * p->h_max)) return TR_ERR_ADAPT_STEP; /* tr_step_admissible */
     /* an end state that could overflow counts as non-finite, as in tr_advance_mrac; otherwise the
        rebuild cannot fail and writes theta_hat in place */
     if (!isfinite(TR_C(4.0) * tr_mrac_span_bound_46(&sp, c->theta_bar_max, iv->a, iv->b, delta))) continue;
-    s = tr_mrac_span_weight(&sp, end);
     tr_mrac_span_rebuild_46(block, c->theta_hat, c->theta_bar, phi, iv->a, iv->b, delta);
     c->s_theta = s;
     return n > 1 ? TR_WARN_BARRIER_SUBSTEP : 0;
@@ -504,7 +504,7 @@ static int32_t tr_hold(tr_controller* c, int32_t status, tr_cmd* cmd) {
 int32_t tr_controller_step(tr_controller* c, casadi_real t, const tr_meas* meas, const tr_ref* ref, tr_cmd* cmd) {
   const tr_params* p = &c->par;
   casadi_real q_ref[6], qd_ref[6], qdd_ref[6], e[TR_NE], phi[TR_NPHI], w[6], v[6], u[5], prop[24], T[4], alpha[4];
-  casadi_real phi_ref, phi_rate, phi_acc, s0, two_pi = TR_C(2.0) * TR_PI;
+  casadi_real phi_ref, phi_rate, phi_acc, s0 = c->s_theta, two_pi = TR_C(2.0) * TR_PI;
   tr_mrac_invariants iv;
   int32_t status = 0;
   int i;
@@ -528,6 +528,11 @@ int32_t tr_controller_step(tr_controller* c, casadi_real t, const tr_meas* meas,
   }
   if (p->law == TR_LAW_NONE) {
     for (i = 0; i < 6; ++i) w[i] = TR_C(0.0);
+  } else if (c->mrac_span) {
+    /* the gain weight summed afresh with w: the span path's end weight comes from the Gram matrix,
+       whose rounding must not accumulate from step to step (D-35) */
+    s0 = tr_mrac_adaptive_w_weight(p->adapt == TR_ADAPT_BLOCKS, c->theta_hat, c->theta_bar, phi,
+                                           c->inv_gamma[0], w);
   } else {
     tr_mrac_adaptive_w_rows(p->adapt == TR_ADAPT_BLOCKS, c->theta_hat, c->theta_bar, phi, w); /* D-19: zero off the blocks */
   }
@@ -556,7 +561,6 @@ int32_t tr_controller_step(tr_controller* c, casadi_real t, const tr_meas* meas,
 
   /* h, V, |dTheta| at the sample, then Theta_hat by one RK4 step */
   (c->mrac_axis ? tr_mrac_step_invariants_axis : tr_mrac_step_invariants)(e, c->P, c->M, p->sigma, p->p, &iv);
-  s0 = c->s_theta;
   {
     const casadi_real s = s0, h = p->h_max - iv.eMe - s;
     cmd->h = h;

@@ -216,6 +216,24 @@ void tr_mrac_adaptive_w_rows(int block, const casadi_real* theta_hat, const casa
   }
 }
 
+casadi_real tr_mrac_adaptive_w_weight(int block, const casadi_real* theta_hat, const casadi_real* theta_bar,
+                                      const casadi_real* phi, casadi_real inv_gamma, casadi_real* w) {
+  casadi_real s2 = TR_C(0.0);
+  int i, j, lo, hi;
+  for (j = 0; j < NC; ++j) {
+    casadi_real s = TR_C(0.0), acc = TR_C(0.0);
+    tr_mrac_rows(block, j, &lo, &hi);
+    for (i = lo; i < hi; ++i) {
+      const casadi_real d = theta_hat[i + NR * j] - theta_bar[i + NR * j];
+      s += d * phi[i];
+      acc += d * d;
+    }
+    w[j] = -s;
+    s2 += acc;
+  }
+  return s2 * inv_gamma;
+}
+
 void tr_mrac_rk4_47(int block, const casadi_real* theta_hat, const casadi_real* phi, const casadi_real* gamma,
                     const tr_mrac_invariants* iv, casadi_real dt, casadi_real* theta_next, tr_mrac_work* wk) {
   const casadi_real* x = theta_hat;

@@ -63,6 +63,11 @@ void tr_mrac_adaptive_w(const casadi_real* theta_hat, const casadi_real* theta_b
 void tr_mrac_adaptive_w_rows(int block, const casadi_real* theta_hat, const casadi_real* theta_bar,
                              const casadi_real* phi, casadi_real* w);
 
+/* tr_mrac_adaptive_w_rows and, from the same pass, the gain weight sum dTheta_ij^2 * inv_gamma of a
+ * uniform Gamma (the span path's s at the sample, summed afresh from the entries every step). */
+casadi_real tr_mrac_adaptive_w_weight(int block, const casadi_real* theta_hat, const casadi_real* theta_bar,
+                                      const casadi_real* phi, casadi_real inv_gamma, casadi_real* w);
+
 /* One RK4 step of (47) over dt (block as for (46)). */
 void tr_mrac_rk4_47(int block, const casadi_real* theta_hat, const casadi_real* phi, const casadi_real* gamma,
                     const tr_mrac_invariants* iv, casadi_real dt, casadi_real* theta_next, tr_mrac_work* wk);
