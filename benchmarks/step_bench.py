@@ -348,7 +348,7 @@ def have_span(root: Path = ROOT) -> bool:
 def w_function(root: Path = ROOT) -> str:
     """The function tr_controller_step computes w (36) with."""
     text = (root / "cpp" / "tr_controller.c").read_text()
-    for name in ("tr_mrac_adaptive_w_rows", "tr_mrac_adaptive_w"):
+    for name in ("tr_mrac_adaptive_w_weight", "tr_mrac_adaptive_w_rows", "tr_mrac_adaptive_w"):
         if re.search(rf"\b{name}\s*\(", text):
             return name
     return "tr_adaptive_w"
@@ -592,7 +592,7 @@ NATIVE_PARTS = (
      "tr_mrac_step_invariants_axis"),
     ("beta (18)", "tr_beta", "tr_beta"),
     ("e^T P e, e^T M e, e^T P B, e^T M B", "tr_mrac_step_invariants", "tr_mrac_step_invariants"),
-    ("w (36)", "W_FUNCTION", "W_FUNCTION"),
+    ("w (36) (on the span path with the gain weight at the sample, one pass)", "W_FUNCTION", "W_FUNCTION"),
     ("allocation, Theorem 4.2", "tr_allocate_independent", "tr_allocate_independent"),
     ("Q A(alpha) of the unrealized check", "tr_tilted_allocation", "tr_allocation_matrix + 4 cos/sin (unrealized check)"),
     ("Phi (21)-(22)", "tr_regressor", "tr_regressor"),
