@@ -180,9 +180,10 @@ def test_table_covers_docs_and_module():
         assert [n for n, _ in FUNCTIONS[fname][0]] == names, fname
     for mod in MODULES.values():
         # classes (the controller) and the structured RK4 of the controller are tested elsewhere
-        # (tests/test_controller*.py, tests/test_mrac_structured.py), and check_params, the
-        # controller's parameter ranges, in tests/test_param_ranges.py
-        extra = {"mrac_rk4_structured", "emod_rk4_structured", "check_params"}
+        # (tests/test_controller*.py, tests/test_mrac_structured.py, its span path in
+        # tests/test_mrac_span.py), and check_params, the controller's parameter ranges, in
+        # tests/test_param_ranges.py
+        extra = {"mrac_rk4_structured", "emod_rk4_structured", "mrac_rk4_span", "emod_rk4_span", "check_params"}
         public = {n for n in dir(mod) if not n.startswith("_") and callable(getattr(mod, n))
                   and not isinstance(getattr(mod, n), type)} - extra
         assert public == set(docs), mod.__name__
