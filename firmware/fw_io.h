@@ -19,4 +19,17 @@ void fw_exit(int status) __attribute__((noreturn));
  * (startup.S paints it before main); -1 where unknown (host build). */
 long fw_stack_used(void);
 
+/* A free-running clock for counting the instructions of a piece of code:
+ * fw_clock_start() once, then the difference of two fw_clock() readings (modulo 2^24) is
+ * the time between them in SysTick ticks. Under QEMU with -icount shift=0 the virtual
+ * clock advances one nanosecond per guest instruction, so ticks are instructions times a
+ * fixed ratio, which fw_clock_calibrate measures. -1 where there is no clock (host build). */
+void fw_clock_start(void);
+long fw_clock(void);
+
+/* The ticks a loop of exactly 2 n instructions (subs, bne) takes; -1 on the host. */
+long fw_clock_calibrate(long n);
+
+#define FW_CLOCK_MASK 0xFFFFFFL /* SysTick is a 24-bit counter */
+
 #endif /* FW_IO_H */

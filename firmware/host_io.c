@@ -12,3 +12,12 @@ void fw_exit(int status) {
 }
 
 long fw_stack_used(void) { return -1; }
+
+void fw_clock_start(void) {}
+
+long fw_clock(void) { return -1; }
+
+long fw_clock_calibrate(long n) {
+  (void)n;
+  return -1;
+}

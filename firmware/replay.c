@@ -11,8 +11,10 @@
  *   INIT <init return code, decimal>
  *   S <k> <status, 8 hex> <T[4]> <alpha[4]> <u[5]> <h> <V> <dtheta_norm> <v[6]> <phi_ref>
  *   ...
+ *   C <k> <SysTick ticks of step k, decimal>    (the image only, after each S line)
  *   END
  *   STACK <deepest stack use in bytes>     (the image only)
+ *   CALIB <n> <ticks of a loop of 2 n instructions>   (the image only)
  *
  * The same file is the Cortex-M4F image's main (float, semihost.c) and the
  * host's double reference (host_io.c); both print the same format.
@@ -27,11 +29,14 @@
 
 static tr_controller controller;
 
+/* the calibration loop's iterations: 2 million instructions, 24 bits of ticks hold far more */
+#define FW_CALIB_LOOPS 1000000L
+
 int main(void) {
   char line[16 + 8 + 17 * 40];
   char* p;
   int k, rc;
-  long stack;
+  long stack, calib;
 
   p = fmt_str(line, "TILTMRAC-REPLAY 1 real=" REPLAY_REAL_NAME " n=");
   p = fmt_dec(p, REPLAY_N);
@@ -47,9 +52,12 @@ int main(void) {
   fw_write(line);
   if (rc != 0) return 2;
 
+  fw_clock_start();
   for (k = 0; k < REPLAY_N; ++k) {
     tr_cmd cmd;
+    const long t0 = fw_clock();
     const int32_t status = tr_controller_step(&controller, replay_t[k], &replay_meas[k], &replay_ref[k], &cmd);
+    const long t1 = fw_clock();
     p = fmt_str(line, "S ");
     p = fmt_dec(p, k);
     *p++ = ' ';
@@ -63,6 +71,13 @@ int main(void) {
     p = fmt_reals(p, cmd.v, 6);
     p = fmt_reals(p, &cmd.phi_ref, 1);
     *p++ = '\n';
+    if (t0 >= 0) {
+      p = fmt_str(p, "C ");
+      p = fmt_dec(p, k);
+      *p++ = ' ';
+      p = fmt_dec(p, (t1 - t0) & FW_CLOCK_MASK);
+      *p++ = '\n';
+    }
     *p = '\0';
     fw_write(line);
   }
@@ -72,6 +87,14 @@ int main(void) {
   if (stack >= 0) {
     p = fmt_str(p, "STACK ");
     p = fmt_dec(p, stack);
+    *p++ = '\n';
+  }
+  calib = fw_clock_calibrate(FW_CALIB_LOOPS);
+  if (calib >= 0) {
+    p = fmt_str(p, "CALIB ");
+    p = fmt_dec(p, FW_CALIB_LOOPS);
+    *p++ = ' ';
+    p = fmt_dec(p, calib);
     *p++ = '\n';
   }
   *p = '\0';

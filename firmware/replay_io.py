@@ -15,6 +15,10 @@ QEMU = ["qemu-system-arm", "-M", "mps2-an386", "-cpu", "cortex-m4", "-display", 
         "-monitor", "none", "-serial", "none", "-chardev", "stdio,id=semihost",
         "-semihosting-config", "enable=on,target=native,chardev=semihost"]
 
+#: QEMU counting instructions: its virtual clock advances 2^0 ns per guest instruction,
+#: so the SysTick ticks between two reads are a fixed multiple of the instructions run.
+QEMU_ICOUNT = QEMU + ["-icount", "shift=0,align=off,sleep=off"]
+
 #: The float image against the double host build: ||x_f32 - x_f64|| <= RTOL ||x_f64|| + ATOL[x]
 #: for every output vector x of every step.
 RTOL = 1e-3
@@ -41,6 +45,18 @@ class Replay:
     values: list[dict[str, list[float]]] = field(default_factory=list)
     ended: bool = False
     stack: int | None = None
+    ticks: list[int] = field(default_factory=list)          # SysTick ticks of each step (image)
+    calib: tuple[int, int] | None = None                    # (n, ticks of a 2 n instruction loop)
+
+    def instructions(self) -> list[float]:
+        """Instructions of each step, from its ticks and the calibration loop's ratio.
+
+        Meaningful only for a run under QEMU_ICOUNT (QEMU's virtual clock counting
+        instructions); the ratio is the loop's 2 n instructions per its ticks."""
+        if self.calib is None or not self.ticks:
+            return []
+        n, ticks = self.calib
+        return [t * (2 * n) / ticks for t in self.ticks]
 
 
 def _real(token: str) -> float:
@@ -86,6 +102,12 @@ def parse(text: str) -> Replay:
         elif tag == "STACK":
             assert rep is not None
             rep.stack = int(words[1])
+        elif tag == "C":
+            assert rep is not None
+            rep.ticks.append(int(words[2]))
+        elif tag == "CALIB":
+            assert rep is not None
+            rep.calib = (int(words[1]), int(words[2]))
         elif tag == "FAULT":
             raise RuntimeError(f"the image faulted: {line}")
     if rep is None:

@@ -68,3 +68,27 @@ void fw_fault(void) {
   fw_write(msg);
   fw_exit(3);
 }
+
+/* SysTick (ARMv7-M): CSR, RVR, CVR. Counting down from RVR at the processor clock
+ * (CSR.CLKSOURCE = 1), no interrupt (CSR.TICKINT = 0): a 24-bit free-running clock. */
+#define SYST_CSR (*(volatile uint32_t*)0xE000E010u)
+#define SYST_RVR (*(volatile uint32_t*)0xE000E014u)
+#define SYST_CVR (*(volatile uint32_t*)0xE000E018u)
+
+void fw_clock_start(void) {
+  SYST_RVR = (uint32_t)FW_CLOCK_MASK;
+  SYST_CVR = 0u; /* any write clears it; it reloads from RVR on the next tick */
+  SYST_CSR = 5u; /* ENABLE | CLKSOURCE */
+}
+
+/* elapsed ticks as an up-count, modulo 2^24 */
+long fw_clock(void) { return (long)(((uint32_t)FW_CLOCK_MASK - SYST_CVR) & (uint32_t)FW_CLOCK_MASK); }
+
+long fw_clock_calibrate(long n) {
+  register uint32_t count = (uint32_t)n;
+  long t0, t1;
+  t0 = fw_clock();
+  __asm__ volatile("1: subs %0, %0, #1\n\tbne 1b" : "+r"(count) : : "cc");
+  t1 = fw_clock();
+  return (t1 - t0) & FW_CLOCK_MASK;
+}
