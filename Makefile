@@ -78,8 +78,8 @@ test-fast: $(STAMPS)/build
 mutants: $(STAMPS)/build
 	$(PY) tools/mutants.py $(if $(MUTANTS),--only $(MUTANTS))
 
-## bench: derive time, kernel sizes, the control step's speed, firmware size and stack into BENCHMARKS.md
-bench: $(STAMPS)/build firmware firmware-host bench-sim bench-plant-step bench-campaign
+## bench: derive time, kernel sizes, the control step's speed, firmware size, stack and instructions into BENCHMARKS.md
+bench: $(STAMPS)/build firmware firmware-host firmware-base bench-sim bench-plant-step bench-campaign
 	$(PY) benchmarks/derive_bench.py
 	$(PY) benchmarks/step_bench.py
 	$(PY) benchmarks/firmware_report.py

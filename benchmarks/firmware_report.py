@@ -21,6 +21,12 @@ of the file is kept).
     prologue in the disassembly (push/stmdb, vpush, sub sp) and their callees
     from its bl/b instructions. An indirect call or a dynamic frame would make
     the bound incomplete; both are reported.
+  * instructions of a control step: the image once more under QEMU with
+    -icount shift=0 (replay_io.QEMU_ICOUNT), SysTick read around every
+    tr_controller_step and converted by a loop of known length (replay.c).
+  * before and after: the same figures of the image built from BASE_REV's
+    cpp/ and generated/ with this harness (make firmware-base), beside this
+    one's, against the budgets below (tests/test_firmware.py checks them).
 """
 from __future__ import annotations
 
@@ -43,6 +49,18 @@ MAP = FW / "tiltmrac_fw.map"
 HOST = FW / "replay_host"
 OBJ = FW / "obj"
 FLASH_TARGET = 64 * 1024
+#: The budgets (tests/test_firmware.py checks them): the controller's objects in flash; the
+#: image without the recorded flight; RAM (.data + .bss) plus the linker's stack reservation.
+CONTROLLER_FLASH_BUDGET = 20 * 1024
+IMAGE_FLASH_BUDGET = 30 * 1024
+RAM_STACK_BUDGET = 12 * 1024
+#: The clock of the Pixhawk-class target the instruction counts are converted at (STM32F4/F7
+#: Cortex-M4F at 168 MHz), taking one instruction a cycle: a lower bound on its time.
+TARGET_HZ = 168e6
+#: The "before" of the before/after table: the sources this work started from, built with
+#: the same harness (make firmware-base: build/firmware-base/).
+BASE_REV = "98732fe"
+BASE = ROOT / "build" / "firmware-base" / "src" / "build" / "firmware"
 
 FLASH_SECTIONS = (".isr_vector", ".text", ".rodata", ".replay", ".ARM.extab", ".ARM.exidx", ".data")
 RAM_SECTIONS = (".data", ".bss")
@@ -350,6 +368,63 @@ def tool_versions() -> tuple[str, str]:
     return gcc, qemu
 
 
+def icount_run(elf: Path = ELF) -> replay_io.Replay:
+    """The image under QEMU with -icount shift=0: its C and CALIB lines count instructions."""
+    fw = subprocess.run(replay_io.QEMU_ICOUNT + ["-kernel", str(elf)], capture_output=True, text=True,
+                        timeout=300, stdin=subprocess.DEVNULL)
+    if fw.returncode != 0:
+        raise SystemExit(f"{elf}: the image exited with {fw.returncode} under -icount: {fw.stderr[-500:]}")
+    rep = replay_io.parse(fw.stdout)
+    if not rep.instructions():
+        raise SystemExit(f"{elf}: the image printed no step clock (C lines) or no CALIB line")
+    return rep
+
+
+def figures(elf: Path, map_path: Path) -> dict:
+    """The before/after figures of one image: flash, RAM, stack, instructions of a step."""
+    mem = memory(elf)
+    _, objs = flash_breakdown(map_contributions(map_path))
+    rep = icount_run(elf)
+    ins = sorted(rep.instructions()[1:])   # step 0 starts the filters: the others are the steady step
+    return {"controller": sum(objs.values()), "beta": objs.get("tr_beta.o", 0),
+            "image": mem["flash_without_replay"], "ram": mem["ram"], "stack_reserved": mem["stack_reserved"],
+            "stack_used": rep.stack, "ram_stack": mem["ram"] + mem["stack_reserved"],
+            "ins_median": ins[len(ins) // 2], "ins_max": ins[-1], "calib": rep.calib, "n_steps": len(ins)}
+
+
+def before_after() -> list[str]:
+    """Markdown table of the figures of the BASE_REV image against this one."""
+    base_elf, base_map = BASE / "tiltmrac_fw.elf", BASE / "tiltmrac_fw.map"
+    if not base_elf.exists():
+        raise SystemExit(f"missing {base_elf}: run `make firmware-base` first")
+    a, b = figures(base_elf, base_map), figures(ELF, MAP)
+    us = lambda n: f"{n / TARGET_HZ * 1e6:.1f} µs"
+    rows = [("controller flash (its objects, from the link map)", "controller", f"≤ {CONTROLLER_FLASH_BUDGET}"),
+            ("&nbsp;&nbsp;of which `tr_beta.o`", "beta", ""),
+            ("image flash without the recorded flight", "image", f"≤ {IMAGE_FLASH_BUDGET}"),
+            ("RAM (data + bss)", "ram", ""),
+            ("stack reserved by the linker script", "stack_reserved", ""),
+            ("stack used under QEMU (high-water mark)", "stack_used", ""),
+            ("RAM + reserved stack", "ram_stack", f"≤ {RAM_STACK_BUDGET}")]
+    L = [f"Before (`{BASE_REV}`, built by `make firmware-base` with this harness) and after:", "",
+         "| figure | before | after | budget |", "|---|---:|---:|---|"]
+    for label, key, budget in rows:
+        met = "" if not budget else (" (yes)" if b[key] <= int(budget[2:]) else " (**no**)")
+        L.append(f"| {label} | {a[key]} | {b[key]} | {budget}{met} |")
+    for label, key in (("ARM instructions of one control step, median", "ins_median"),
+                       ("ARM instructions of one control step, largest", "ins_max")):
+        L.append(f"| {label} | {a[key]:.0f} ({us(a[key])}) | {b[key]:.0f} ({us(b[key])}) | |")
+    n, ticks = b["calib"]
+    L += ["", f"Instructions counted by QEMU (`-icount shift=0`: the virtual clock advances one nanosecond "
+              f"per guest instruction) through SysTick read around each `tr_controller_step` of the replay "
+              f"(steps 1-{b['n_steps']} of the recorded flight; step 0 left out); the SysTick ticks are converted "
+              f"by a calibration loop of exactly {2 * n} instructions (`subs`/`bne`), {ticks} ticks "
+              f"({2 * n / ticks:.3f} instructions a tick, so ±{2 * n / ticks:.0f} instructions a reading). "
+              f"µs at {TARGET_HZ / 1e6:.0f} MHz take one instruction a cycle (a Cortex-M4F needs more for "
+              f"loads, branches and divisions, and flash wait states beside): a lower bound on the time."]
+    return L
+
+
 def replay_run():
     """Run the image under QEMU and the host build; (seconds, fw Replay, host Replay)."""
     t0 = time.perf_counter()
@@ -407,6 +482,8 @@ def render() -> str:
     L.append(f"| deepest stack chain from `main` (static, -fstack-usage) | {total} | |")
     L.append(f"| stack used under QEMU (painted stack, high-water mark) | {fw.stack} | |")
     L.append(f"| stack reserved by the linker script | {mem['stack_reserved']} | |")
+    L.append("")
+    L += before_after()
     L.append("")
     L.append("Deepest stack chain (frame bytes; `su`: -fstack-usage, `disasm`: prologue of a library "
              "function): " + " → ".join(f"`{n}` {f}" + (" (disasm)" if s == "disasm" else "")

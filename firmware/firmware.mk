@@ -4,7 +4,9 @@
 #                         float image build/firmware/tiltmrac_fw.elf (+ .map, .su, .ci)
 #   make firmware-host    the double-precision host reference build/firmware/replay_host
 #   make firmware-run     run the image under QEMU (mps2-an386, semihosting)
-#   make firmware-report  flash / RAM / stack into BENCHMARKS.md
+#   make firmware-base    the same image of the sources at FW_BASE_REV (cpp/, generated/),
+#                         with this harness: the "before" of the report's figures
+#   make firmware-report  flash / RAM / stack / instructions of a step into BENCHMARKS.md
 #
 # Paths are relative to the repository root. The outer targets only call a
 # sub-make with FW_INNER=1, so including this file costs nothing for the other
@@ -25,7 +27,12 @@ FW_QEMU := qemu-system-arm -M mps2-an386 -cpu cortex-m4 -display none -monitor n
 FW_SUBMAKE = $(MAKE) --no-print-directory -f firmware/firmware.mk FW_INNER=1 PY=$(PY) \
   $(if $(STAMPS),FW_PACKAGE=$(STAMPS)/build)
 
-.PHONY: firmware firmware-host firmware-run firmware-report
+.PHONY: firmware firmware-host firmware-run firmware-report firmware-base
+
+# the revision the report's "before" column is built from (benchmarks/firmware_report.py: BASE_REV),
+# with the 16 KB stack reservation and the -O2 its firmware.mk had
+FW_BASE_REV ?= 98732fe
+FW_BASE_SRC := build/firmware-base/src
 
 # make_replay.py needs the installed package (tiltmrac.kernels: Theta, P of (40)): when this
 # file is included by the top Makefile after STAMPS is set, build it first
@@ -41,8 +48,18 @@ firmware-host:
 firmware-run: firmware
 	timeout $(FW_TIMEOUT) $(FW_QEMU) -kernel $(FW_ELF)
 
-firmware-report: firmware firmware-host
+firmware-report: firmware firmware-host firmware-base
 	$(PY) benchmarks/firmware_report.py
+
+# FW_BASE_REV's controller sources, extracted once (a stamp per revision), this firmware/
+# copied over on every run, the same recorded flight: make builds only what changed
+firmware-base: firmware
+	@mkdir -p $(FW_BASE_SRC)/build/firmware
+	@if [ ! -f $(FW_BASE_SRC)/.rev-$(FW_BASE_REV) ]; then \
+	  git archive $(FW_BASE_REV) cpp generated | tar -x -C $(FW_BASE_SRC) && touch $(FW_BASE_SRC)/.rev-$(FW_BASE_REV); fi
+	@cp -pr firmware $(FW_BASE_SRC)/
+	@cp -p $(FW_DIR)/replay_data.h $(FW_BASE_SRC)/$(FW_DIR)/replay_data.h
+	+$(MAKE) --no-print-directory -C $(FW_BASE_SRC) -f firmware/firmware.mk FW_INNER=1 PY=$(abspath $(PY)) FW_STACK=16384 FW_OPT=-O2 fw-image
 
 ifdef FW_INNER
 # ---------------------------------------------------------------------------
@@ -61,13 +78,19 @@ FW_APP_SRCS := $(FW_MAIN)
 
 FW_CC := arm-none-eabi-gcc
 FW_ARCH := -mcpu=cortex-m4 -mthumb -mfloat-abi=hard -mfpu=fpv4-sp-d16
-FW_CFLAGS := $(FW_ARCH) -DTR_REAL_FLOAT -O2 -ffunction-sections -fdata-sections -fstack-usage \
+# -Os: the generated kernels are long straight-line code, and flash is the scarce resource
+# (BENCHMARKS.md's firmware section gives flash and instructions of a step against -O2's)
+FW_OPT ?= -Os
+FW_CFLAGS := $(FW_ARCH) -DTR_REAL_FLOAT $(FW_OPT) -ffunction-sections -fdata-sections -fstack-usage \
   -fcallgraph-info=su -Wall -Wextra -Werror -Wdouble-promotion
 FW_CPPFLAGS := -Igenerated -Icpp -Ifirmware -I$(FW_DIR) -MMD -MP
 # newlib-nano (smaller reent struct); no crt0 (startup.S is the entry); no libnosys,
 # no `end` symbol: anything that needs _sbrk (malloc, printf) fails to link
+# the main stack the linker reserves (bytes): the measured high-water mark (~3 KB, the
+# report's "stack used under QEMU") with a margin; tests/test_firmware.py keeps 1 KB free
+FW_STACK ?= 4096
 FW_LDFLAGS := $(FW_ARCH) -nostartfiles --specs=nano.specs -T firmware/mps2_an386.ld \
-  -Wl,--gc-sections -Wl,-Map=$(FW_MAP) -Wl,--cref -Wl,--no-warn-rwx-segments
+  -Wl,--defsym=STACK_SIZE=$(FW_STACK) -Wl,--gc-sections -Wl,-Map=$(FW_MAP) -Wl,--cref -Wl,--no-warn-rwx-segments
 FW_LIBS := -lm -lc -lgcc
 
 FW_OBJ := $(FW_DIR)/obj

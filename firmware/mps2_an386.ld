@@ -25,7 +25,8 @@ MEMORY
   RAM   (rwx) : ORIGIN = 0x20000000, LENGTH = 4M
 }
 
-/* main stack, painted at reset and measured at the end of the replay */
+/* main stack, painted at reset and measured at the end of the replay; firmware.mk sets
+   its size (--defsym=STACK_SIZE=$(FW_STACK)) */
 STACK_SIZE = DEFINED(STACK_SIZE) ? STACK_SIZE : 0x4000;
 
 SECTIONS
