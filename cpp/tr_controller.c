@@ -471,9 +471,10 @@ int32_t tr_controller_step(tr_controller* c, casadi_real t, const tr_meas* meas,
   }
   tr_propeller_state(c, meas, prop);
   {
-    const casadi_real* arg[16] = {meas->q, meas->qdot, q_ref, qd_ref, qdd_ref, w, c->theta_bar, p->r_C,
-                                  c->I, &p->m, &p->g, prop, p->J, c->KP, c->KD, &p->kappa};
-    casadi_real* res[1] = {v};
+    /* beta calls its parts: they take arg and res slots after its own 16 and 1 */
+    const casadi_real* arg[TR_BETA_SZ_ARG] = {meas->q, meas->qdot, q_ref, qd_ref, qdd_ref, w, c->theta_bar, p->r_C,
+                                              c->I, &p->m, &p->g, prop, p->J, c->KP, c->KD, &p->kappa};
+    casadi_real* res[TR_BETA_SZ_RES] = {v};
     TR_RUN(c, tr_beta, arg, res);
   }
   {

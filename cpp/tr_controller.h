@@ -29,7 +29,9 @@ extern "C" {
  * (TR_WARN_*, TR_ERR_*, TR_ERR_MASK) and the parameter codes TR_FIELD_<name>: generated from
  * derive/interface.py into tr_interface.h. */
 
-#define TR_WORK 256 /* entries of the kernels' work space (TR_RUN checks each call against it) */
+/* entries of the kernels' work space (TR_RUN checks each call against it): tr_beta's TR_BETA_SZ_W,
+ * the largest (an MX kernel: CasADi counts a slot for every matrix input it reads in place) */
+#define TR_WORK 476
 
 /* Caller-owned controller state. */
 typedef struct {

@@ -12,6 +12,7 @@ import sympy as sp
 from . import propellers as pr
 from .kinematics import body_rates, rotation
 from .operators import cross
+from .symbols import N_PROP_STATE
 
 E1 = sp.Matrix([1, 0, 0])
 E3 = sp.Matrix([0, 0, 1])
@@ -84,6 +85,20 @@ def rotational_forcing(q, qdot, r_C, I, m, g, prop, J) -> sp.Matrix:
             - tilt_rotor_gyroscopic(prop, J)
             - gyroscopic(q, qdot, prop, J)
             - m * g * cross(r_C) * rotation(q).T * E3)
+
+
+def rigid_forcing(q, qdot, r_C, I, m, g) -> sp.Matrix:
+    """(4)-(5) without the propeller terms (6,): forcing(...) with every propeller at rest
+    and massless (prop = 0, J = 0)."""
+    return forcing(q, qdot, r_C, I, m, g, sp.zeros(N_PROP_STATE, 4), sp.zeros(3, 1))
+
+
+def propeller_torque(col, J, omega) -> sp.Matrix:
+    """One propeller's share (3,), N m, J, of the four propeller terms of (5), summed:
+    col is its (6, 1) state (alpha, alpha_dot, alpha_ddot, Omega, Omega_dot, Omega_ddot),
+    omega (3,) the body rates. forcing = rigid_forcing - [0; sum_i propeller_torque_i]."""
+    return (inertial_counter_torque(col, J) + tilt_rotor_gyroscopic(col, J)
+            + cross(omega) * rotor_momentum(col, J) + pr.inertia_rate(col, J) * omega)
 
 
 def forcing(q, qdot, r_C, I, m, g, prop, J) -> sp.Matrix:

@@ -7,7 +7,7 @@
  *              matrices column-major, as CasADi stores them
  * Total ops:   1209
  * Template:    derive/codegen/templates/kernel.c.jinja
- * Inputs:      derivation sha256 b03bf00678a3057b over derive/codegen/casadi_c.py,
+ * Inputs:      derivation sha256 35c6e1443745c35f over derive/codegen/casadi_c.py,
  *              derive/codegen/generate.py, derive/codegen/sympy_to_casadi.py,
  *              derive/codegen/templates/_box.jinja, derive/mrac.py; manifest entry adaptive_w; sympy
  *              1.14.0, casadi 3.8.2, jinja2 3.1.6

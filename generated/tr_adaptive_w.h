@@ -7,7 +7,7 @@
  *              matrices column-major, as CasADi stores them
  * Total ops:   1209
  * Template:    derive/codegen/templates/kernel.h.jinja
- * Inputs:      derivation sha256 7a3e3e67a46e84d4 over derive/codegen/casadi_c.py,
+ * Inputs:      derivation sha256 f9bd005f482cd6fe over derive/codegen/casadi_c.py,
  *              derive/codegen/generate.py, derive/codegen/sympy_to_casadi.py,
  *              derive/codegen/templates/_box.jinja, derive/mrac.py; manifest entry adaptive_w; sympy
  *              1.14.0, casadi 3.8.2, jinja2 3.1.6

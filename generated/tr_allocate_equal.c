@@ -7,7 +7,7 @@
  *              matrices column-major, as CasADi stores them
  * Total ops:   89
  * Template:    derive/codegen/templates/kernel.c.jinja
- * Inputs:      derivation sha256 869f09c3ce279b52 over derive/allocation.py,
+ * Inputs:      derivation sha256 83ba9fcb1d0ee88f over derive/allocation.py,
  *              derive/codegen/casadi_c.py, derive/codegen/generate.py,
  *              derive/codegen/sympy_to_casadi.py, derive/codegen/templates/_box.jinja,
  *              derive/kinematics.py, derive/operators.py, derive/propellers.py; manifest entry

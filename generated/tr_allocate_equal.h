@@ -7,7 +7,7 @@
  *              matrices column-major, as CasADi stores them
  * Total ops:   89
  * Template:    derive/codegen/templates/kernel.h.jinja
- * Inputs:      derivation sha256 db8245a96132c79e over derive/allocation.py,
+ * Inputs:      derivation sha256 f8a4ac913ee724a8 over derive/allocation.py,
  *              derive/codegen/casadi_c.py, derive/codegen/generate.py,
  *              derive/codegen/sympy_to_casadi.py, derive/codegen/templates/_box.jinja,
  *              derive/kinematics.py, derive/operators.py, derive/propellers.py; manifest entry

@@ -7,7 +7,7 @@
  *              matrices column-major, as CasADi stores them
  * Total ops:   113
  * Template:    derive/codegen/templates/kernel.c.jinja
- * Inputs:      derivation sha256 79a9d3dae335f03d over derive/allocation.py,
+ * Inputs:      derivation sha256 251065b3c5791a9c over derive/allocation.py,
  *              derive/codegen/casadi_c.py, derive/codegen/generate.py,
  *              derive/codegen/sympy_to_casadi.py, derive/codegen/templates/_box.jinja,
  *              derive/kinematics.py, derive/operators.py, derive/propellers.py; manifest entry

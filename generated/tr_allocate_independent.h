@@ -7,7 +7,7 @@
  *              matrices column-major, as CasADi stores them
  * Total ops:   113
  * Template:    derive/codegen/templates/kernel.h.jinja
- * Inputs:      derivation sha256 73272a640b220b11 over derive/allocation.py,
+ * Inputs:      derivation sha256 240e6fc5c92bb084 over derive/allocation.py,
  *              derive/codegen/casadi_c.py, derive/codegen/generate.py,
  *              derive/codegen/sympy_to_casadi.py, derive/codegen/templates/_box.jinja,
  *              derive/kinematics.py, derive/operators.py, derive/propellers.py; manifest entry

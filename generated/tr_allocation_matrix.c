@@ -7,7 +7,7 @@
  *              matrices column-major, as CasADi stores them
  * Total ops:   49
  * Template:    derive/codegen/templates/kernel.c.jinja
- * Inputs:      derivation sha256 d6a4bdfa6423e800 over derive/allocation.py,
+ * Inputs:      derivation sha256 2612c197e941fec5 over derive/allocation.py,
  *              derive/codegen/casadi_c.py, derive/codegen/generate.py,
  *              derive/codegen/sympy_to_casadi.py, derive/codegen/templates/_box.jinja,
  *              derive/kinematics.py, derive/operators.py, derive/propellers.py; manifest entry

@@ -7,7 +7,7 @@
  *              matrices column-major, as CasADi stores them
  * Total ops:   49
  * Template:    derive/codegen/templates/kernel.h.jinja
- * Inputs:      derivation sha256 9986b1bce74ca76a over derive/allocation.py,
+ * Inputs:      derivation sha256 c18785ed89908af2 over derive/allocation.py,
  *              derive/codegen/casadi_c.py, derive/codegen/generate.py,
  *              derive/codegen/sympy_to_casadi.py, derive/codegen/templates/_box.jinja,
  *              derive/kinematics.py, derive/operators.py, derive/propellers.py; manifest entry

@@ -7,7 +7,7 @@
  *              matrices column-major, as CasADi stores them
  * Total ops:   2111
  * Template:    derive/codegen/templates/kernel.c.jinja
- * Inputs:      derivation sha256 0e3591d5b57cf440 over derive/codegen/casadi_c.py,
+ * Inputs:      derivation sha256 fe0b65257f8d75df over derive/codegen/casadi_c.py,
  *              derive/codegen/generate.py, derive/codegen/sympy_to_casadi.py,
  *              derive/codegen/templates/_box.jinja, derive/mrac.py; manifest entry barrier_v; sympy
  *              1.14.0, casadi 3.8.2, jinja2 3.1.6

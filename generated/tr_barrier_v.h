@@ -7,7 +7,7 @@
  *              matrices column-major, as CasADi stores them
  * Total ops:   2111
  * Template:    derive/codegen/templates/kernel.h.jinja
- * Inputs:      derivation sha256 592015387f210fe6 over derive/codegen/casadi_c.py,
+ * Inputs:      derivation sha256 dfe9ebe45f5dd037 over derive/codegen/casadi_c.py,
  *              derive/codegen/generate.py, derive/codegen/sympy_to_casadi.py,
  *              derive/codegen/templates/_box.jinja, derive/mrac.py; manifest entry barrier_v; sympy
  *              1.14.0, casadi 3.8.2, jinja2 3.1.6

@@ -5,13 +5,14 @@
  * Signature:   tr_beta(q[6], qdot[6], q_ref[6], qdot_ref[6], qddot_ref[6], w[6], theta_bar[39, 6], r_C[3], I[3, 3], m, g, prop[6, 4], J[3], KP[6, 6], KD[6, 6], kappa)
  *              -> (v[6])
  *              matrices column-major, as CasADi stores them
- * Total ops:   2128
+ * Total ops:   61
  * Template:    derive/codegen/templates/kernel.h.jinja
- * Inputs:      derivation sha256 855ec6891ec59c49 over derive/codegen/casadi_c.py,
+ * Inputs:      derivation sha256 1d8314633cf0a128 over derive/codegen/casadi_c.py,
  *              derive/codegen/generate.py, derive/codegen/sympy_to_casadi.py,
  *              derive/codegen/templates/_box.jinja, derive/control.py, derive/dynamics.py,
- *              derive/kinematics.py, derive/operators.py, derive/propellers.py, derive/regressor.py;
- *              manifest entry beta; sympy 1.14.0, casadi 3.8.2, jinja2 3.1.6
+ *              derive/kinematics.py, derive/operators.py, derive/propellers.py, derive/regressor.py,
+ *              derive/symbols.py; manifest entries beta, body_rates, euler_rates_matrix_dot,
+ *              mass_matrix, regressor; sympy 1.14.0, casadi 3.8.2, jinja2 3.1.6
  * Regenerate:  make derive
  * ======================================================================== */
 #ifndef TR_BETA_H

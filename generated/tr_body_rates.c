@@ -7,7 +7,7 @@
  *              matrices column-major, as CasADi stores them
  * Total ops:   22
  * Template:    derive/codegen/templates/kernel.c.jinja
- * Inputs:      derivation sha256 74a5f9b0c7a72319 over derive/codegen/casadi_c.py,
+ * Inputs:      derivation sha256 6556585661b9ef96 over derive/codegen/casadi_c.py,
  *              derive/codegen/generate.py, derive/codegen/sympy_to_casadi.py,
  *              derive/codegen/templates/_box.jinja, derive/kinematics.py; manifest entry body_rates;
  *              sympy 1.14.0, casadi 3.8.2, jinja2 3.1.6

@@ -7,7 +7,7 @@
  *              matrices column-major, as CasADi stores them
  * Total ops:   22
  * Template:    derive/codegen/templates/kernel.h.jinja
- * Inputs:      derivation sha256 23527422403dad48 over derive/codegen/casadi_c.py,
+ * Inputs:      derivation sha256 b42516a786dfdb99 over derive/codegen/casadi_c.py,
  *              derive/codegen/generate.py, derive/codegen/sympy_to_casadi.py,
  *              derive/codegen/templates/_box.jinja, derive/kinematics.py; manifest entry body_rates;
  *              sympy 1.14.0, casadi 3.8.2, jinja2 3.1.6

@@ -7,7 +7,7 @@
  *              matrices column-major, as CasADi stores them
  * Total ops:   1433
  * Template:    derive/codegen/templates/kernel.c.jinja
- * Inputs:      derivation sha256 e731119818f7e324 over derive/codegen/casadi_c.py,
+ * Inputs:      derivation sha256 3b26fad39903a39d over derive/codegen/casadi_c.py,
  *              derive/codegen/generate.py, derive/codegen/sympy_to_casadi.py,
  *              derive/codegen/templates/_box.jinja, derive/mrac.py; manifest entry constraint_h; sympy
  *              1.14.0, casadi 3.8.2, jinja2 3.1.6

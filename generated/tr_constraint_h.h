@@ -7,7 +7,7 @@
  *              matrices column-major, as CasADi stores them
  * Total ops:   1433
  * Template:    derive/codegen/templates/kernel.h.jinja
- * Inputs:      derivation sha256 6955e0bd7e9af0cc over derive/codegen/casadi_c.py,
+ * Inputs:      derivation sha256 e6a222fbd8c25b84 over derive/codegen/casadi_c.py,
  *              derive/codegen/generate.py, derive/codegen/sympy_to_casadi.py,
  *              derive/codegen/templates/_box.jinja, derive/mrac.py; manifest entry constraint_h; sympy
  *              1.14.0, casadi 3.8.2, jinja2 3.1.6

@@ -7,11 +7,12 @@
  *              matrices column-major, as CasADi stores them
  * Total ops:   41
  * Template:    derive/codegen/templates/kernel.h.jinja
- * Inputs:      derivation sha256 2db75553892329e1 over derive/codegen/casadi_c.py,
+ * Inputs:      derivation sha256 2b8d087449ee83a7 over derive/codegen/casadi_c.py,
  *              derive/codegen/generate.py, derive/codegen/sympy_to_casadi.py,
  *              derive/codegen/templates/_box.jinja, derive/control.py, derive/dynamics.py,
- *              derive/kinematics.py, derive/operators.py, derive/propellers.py, derive/regressor.py;
- *              manifest entry control_input; sympy 1.14.0, casadi 3.8.2, jinja2 3.1.6
+ *              derive/kinematics.py, derive/operators.py, derive/propellers.py, derive/regressor.py,
+ *              derive/symbols.py; manifest entry control_input; sympy 1.14.0, casadi 3.8.2, jinja2
+ *              3.1.6
  * Regenerate:  make derive
  * ======================================================================== */
 #ifndef TR_CONTROL_INPUT_H

@@ -1,7 +1,7 @@
 /* ========================================================================
  * GENERATED FILE - DO NOT EDIT BY HAND.
  * Template:    derive/codegen/templates/tr_dims.h.jinja
- * Inputs:      derivation sha256 3aabd2c914cd4754 over derive/allocation.py,
+ * Inputs:      derivation sha256 5e0f27900bf94573 over derive/allocation.py,
  *              derive/codegen/casadi_c.py, derive/codegen/generate.py,
  *              derive/codegen/render_interface.py, derive/codegen/sympy_to_casadi.py,
  *              derive/codegen/templates/_box.jinja, derive/control.py, derive/dynamics.py,
@@ -214,10 +214,10 @@
 #define TR_PHI_REF_OUT_phi_ref_NUMEL 1
 
 /* tr_beta: feedback-linearizing law */
-#define TR_BETA_SZ_ARG 16
-#define TR_BETA_SZ_RES 1
+#define TR_BETA_SZ_ARG 22
+#define TR_BETA_SZ_RES 2
 #define TR_BETA_SZ_IW 0
-#define TR_BETA_SZ_W 142
+#define TR_BETA_SZ_W 476
 #define TR_BETA_IN_q 0
 #define TR_BETA_IN_q_NUMEL 6
 #define TR_BETA_IN_qdot 1

@@ -7,11 +7,11 @@
  *              matrices column-major, as CasADi stores them
  * Total ops:   930
  * Template:    derive/codegen/templates/kernel.h.jinja
- * Inputs:      derivation sha256 2eebf55f1e2b5a60 over derive/codegen/casadi_c.py,
+ * Inputs:      derivation sha256 8b4df0d276cca0db over derive/codegen/casadi_c.py,
  *              derive/codegen/generate.py, derive/codegen/sympy_to_casadi.py,
  *              derive/codegen/templates/_box.jinja, derive/dynamics.py, derive/kinematics.py,
- *              derive/operators.py, derive/propellers.py; manifest entry dynamics_forces; sympy 1.14.0,
- *              casadi 3.8.2, jinja2 3.1.6
+ *              derive/operators.py, derive/propellers.py, derive/symbols.py; manifest entry
+ *              dynamics_forces; sympy 1.14.0, casadi 3.8.2, jinja2 3.1.6
  * Regenerate:  make derive
  * ======================================================================== */
 #ifndef TR_DYNAMICS_FORCES_H

@@ -7,7 +7,7 @@
  *              matrices column-major, as CasADi stores them
  * Total ops:   1951
  * Template:    derive/codegen/templates/kernel.c.jinja
- * Inputs:      derivation sha256 60258f6591e76485 over derive/codegen/casadi_c.py,
+ * Inputs:      derivation sha256 6911af8155e3669b over derive/codegen/casadi_c.py,
  *              derive/codegen/generate.py, derive/codegen/sympy_to_casadi.py,
  *              derive/codegen/templates/_box.jinja, derive/mrac.py; manifest entry emod_rhs; sympy
  *              1.14.0, casadi 3.8.2, jinja2 3.1.6

@@ -7,7 +7,7 @@
  *              matrices column-major, as CasADi stores them
  * Total ops:   7806
  * Template:    derive/codegen/templates/kernel.c.jinja
- * Inputs:      derivation sha256 883788add760bdd3 over derive/codegen/casadi_c.py,
+ * Inputs:      derivation sha256 eb4e11bb791765db over derive/codegen/casadi_c.py,
  *              derive/codegen/generate.py, derive/codegen/sympy_to_casadi.py,
  *              derive/codegen/templates/_box.jinja, derive/mrac.py; manifest entries emod_rhs,
  *              emod_rk4; sympy 1.14.0, casadi 3.8.2, jinja2 3.1.6

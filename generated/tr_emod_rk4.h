@@ -7,7 +7,7 @@
  *              matrices column-major, as CasADi stores them
  * Total ops:   7806
  * Template:    derive/codegen/templates/kernel.h.jinja
- * Inputs:      derivation sha256 5c17c211c24a0627 over derive/codegen/casadi_c.py,
+ * Inputs:      derivation sha256 5b6f91004ce1742c over derive/codegen/casadi_c.py,
  *              derive/codegen/generate.py, derive/codegen/sympy_to_casadi.py,
  *              derive/codegen/templates/_box.jinja, derive/mrac.py; manifest entries emod_rhs,
  *              emod_rk4; sympy 1.14.0, casadi 3.8.2, jinja2 3.1.6

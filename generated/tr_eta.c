@@ -7,7 +7,7 @@
  *              matrices column-major, as CasADi stores them
  * Total ops:   2469
  * Template:    derive/codegen/templates/kernel.c.jinja
- * Inputs:      derivation sha256 9c41e0cd7c6d4096 over derive/codegen/casadi_c.py,
+ * Inputs:      derivation sha256 ba6613501f992985 over derive/codegen/casadi_c.py,
  *              derive/codegen/generate.py, derive/codegen/sympy_to_casadi.py,
  *              derive/codegen/templates/_box.jinja, derive/mrac.py; manifest entry eta; sympy 1.14.0,
  *              casadi 3.8.2, jinja2 3.1.6

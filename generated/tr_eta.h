@@ -7,7 +7,7 @@
  *              matrices column-major, as CasADi stores them
  * Total ops:   2469
  * Template:    derive/codegen/templates/kernel.h.jinja
- * Inputs:      derivation sha256 0772ac30aab2d087 over derive/codegen/casadi_c.py,
+ * Inputs:      derivation sha256 d449894883fe730b over derive/codegen/casadi_c.py,
  *              derive/codegen/generate.py, derive/codegen/sympy_to_casadi.py,
  *              derive/codegen/templates/_box.jinja, derive/mrac.py; manifest entry eta; sympy 1.14.0,
  *              casadi 3.8.2, jinja2 3.1.6

@@ -7,7 +7,7 @@
  *              matrices column-major, as CasADi stores them
  * Total ops:   22
  * Template:    derive/codegen/templates/kernel.h.jinja
- * Inputs:      derivation sha256 adafd944a609bb0c over derive/codegen/casadi_c.py,
+ * Inputs:      derivation sha256 7a0aed0a27937b4e over derive/codegen/casadi_c.py,
  *              derive/codegen/generate.py, derive/codegen/sympy_to_casadi.py,
  *              derive/codegen/templates/_box.jinja, derive/kinematics.py; manifest entry
  *              euler_rates_matrix; sympy 1.14.0, casadi 3.8.2, jinja2 3.1.6

@@ -7,7 +7,7 @@
  *              matrices column-major, as CasADi stores them
  * Total ops:   44
  * Template:    derive/codegen/templates/kernel.c.jinja
- * Inputs:      derivation sha256 6812d59bfddae65a over derive/codegen/casadi_c.py,
+ * Inputs:      derivation sha256 8df97c9f5a4350ac over derive/codegen/casadi_c.py,
  *              derive/codegen/generate.py, derive/codegen/sympy_to_casadi.py,
  *              derive/codegen/templates/_box.jinja, derive/kinematics.py; manifest entry
  *              euler_rates_matrix_dot; sympy 1.14.0, casadi 3.8.2, jinja2 3.1.6

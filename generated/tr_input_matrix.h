@@ -7,11 +7,11 @@
  *              matrices column-major, as CasADi stores them
  * Total ops:   53
  * Template:    derive/codegen/templates/kernel.h.jinja
- * Inputs:      derivation sha256 cfb6b8c2aae1c306 over derive/codegen/casadi_c.py,
+ * Inputs:      derivation sha256 b5f1c261b1e223d5 over derive/codegen/casadi_c.py,
  *              derive/codegen/generate.py, derive/codegen/sympy_to_casadi.py,
  *              derive/codegen/templates/_box.jinja, derive/dynamics.py, derive/kinematics.py,
- *              derive/operators.py, derive/propellers.py; manifest entry input_matrix; sympy 1.14.0,
- *              casadi 3.8.2, jinja2 3.1.6
+ *              derive/operators.py, derive/propellers.py, derive/symbols.py; manifest entry
+ *              input_matrix; sympy 1.14.0, casadi 3.8.2, jinja2 3.1.6
  * Regenerate:  make derive
  * ======================================================================== */
 #ifndef TR_INPUT_MATRIX_H

@@ -7,7 +7,7 @@
  *              matrices column-major, as CasADi stores them
  * Total ops:   236
  * Template:    derive/codegen/templates/kernel.c.jinja
- * Inputs:      derivation sha256 71179989a2810c05 over derive/codegen/casadi_c.py,
+ * Inputs:      derivation sha256 10c433d9f36bc583 over derive/codegen/casadi_c.py,
  *              derive/codegen/generate.py, derive/codegen/sympy_to_casadi.py,
  *              derive/codegen/templates/_box.jinja, derive/mrac.py; manifest entry lyapunov_p; sympy
  *              1.14.0, casadi 3.8.2, jinja2 3.1.6

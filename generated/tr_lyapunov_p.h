@@ -7,7 +7,7 @@
  *              matrices column-major, as CasADi stores them
  * Total ops:   236
  * Template:    derive/codegen/templates/kernel.h.jinja
- * Inputs:      derivation sha256 ce128a5ab8f61c23 over derive/codegen/casadi_c.py,
+ * Inputs:      derivation sha256 f3611075450ec81b over derive/codegen/casadi_c.py,
  *              derive/codegen/generate.py, derive/codegen/sympy_to_casadi.py,
  *              derive/codegen/templates/_box.jinja, derive/mrac.py; manifest entry lyapunov_p; sympy
  *              1.14.0, casadi 3.8.2, jinja2 3.1.6

@@ -7,11 +7,11 @@
  *              matrices column-major, as CasADi stores them
  * Total ops:   109
  * Template:    derive/codegen/templates/kernel.h.jinja
- * Inputs:      derivation sha256 820db3d85e2328f4 over derive/codegen/casadi_c.py,
+ * Inputs:      derivation sha256 1cc9e97d69ecb30a over derive/codegen/casadi_c.py,
  *              derive/codegen/generate.py, derive/codegen/sympy_to_casadi.py,
  *              derive/codegen/templates/_box.jinja, derive/dynamics.py, derive/kinematics.py,
- *              derive/operators.py, derive/propellers.py; manifest entry mass_matrix; sympy 1.14.0,
- *              casadi 3.8.2, jinja2 3.1.6
+ *              derive/operators.py, derive/propellers.py, derive/symbols.py; manifest entry
+ *              mass_matrix; sympy 1.14.0, casadi 3.8.2, jinja2 3.1.6
  * Regenerate:  make derive
  * ======================================================================== */
 #ifndef TR_MASS_MATRIX_H

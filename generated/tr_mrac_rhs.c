@@ -7,7 +7,7 @@
  *              matrices column-major, as CasADi stores them
  * Total ops:   4331
  * Template:    derive/codegen/templates/kernel.c.jinja
- * Inputs:      derivation sha256 b3fc93064be80b57 over derive/codegen/casadi_c.py,
+ * Inputs:      derivation sha256 50bc3fd9e8323066 over derive/codegen/casadi_c.py,
  *              derive/codegen/generate.py, derive/codegen/sympy_to_casadi.py,
  *              derive/codegen/templates/_box.jinja, derive/mrac.py; manifest entry mrac_rhs; sympy
  *              1.14.0, casadi 3.8.2, jinja2 3.1.6

@@ -7,7 +7,7 @@
  *              matrices column-major, as CasADi stores them
  * Total ops:   4331
  * Template:    derive/codegen/templates/kernel.h.jinja
- * Inputs:      derivation sha256 26f0f610ed0e0a8a over derive/codegen/casadi_c.py,
+ * Inputs:      derivation sha256 0543f9c27e264dd5 over derive/codegen/casadi_c.py,
  *              derive/codegen/generate.py, derive/codegen/sympy_to_casadi.py,
  *              derive/codegen/templates/_box.jinja, derive/mrac.py; manifest entry mrac_rhs; sympy
  *              1.14.0, casadi 3.8.2, jinja2 3.1.6

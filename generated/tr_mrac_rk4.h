@@ -7,7 +7,7 @@
  *              matrices column-major, as CasADi stores them
  * Total ops:   25712
  * Template:    derive/codegen/templates/kernel.h.jinja
- * Inputs:      derivation sha256 177564918131a336 over derive/codegen/casadi_c.py,
+ * Inputs:      derivation sha256 f0ab460b916abb67 over derive/codegen/casadi_c.py,
  *              derive/codegen/generate.py, derive/codegen/sympy_to_casadi.py,
  *              derive/codegen/templates/_box.jinja, derive/mrac.py; manifest entries constraint_h,
  *              mrac_rhs, mrac_rk4; sympy 1.14.0, casadi 3.8.2, jinja2 3.1.6

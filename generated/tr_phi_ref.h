@@ -7,11 +7,11 @@
  *              matrices column-major, as CasADi stores them
  * Total ops:   39
  * Template:    derive/codegen/templates/kernel.h.jinja
- * Inputs:      derivation sha256 30b21a6c267822bf over derive/codegen/casadi_c.py,
+ * Inputs:      derivation sha256 d98181b1f6340dfe over derive/codegen/casadi_c.py,
  *              derive/codegen/generate.py, derive/codegen/sympy_to_casadi.py,
  *              derive/codegen/templates/_box.jinja, derive/control.py, derive/dynamics.py,
- *              derive/kinematics.py, derive/operators.py, derive/propellers.py, derive/regressor.py;
- *              manifest entry phi_ref; sympy 1.14.0, casadi 3.8.2, jinja2 3.1.6
+ *              derive/kinematics.py, derive/operators.py, derive/propellers.py, derive/regressor.py,
+ *              derive/symbols.py; manifest entry phi_ref; sympy 1.14.0, casadi 3.8.2, jinja2 3.1.6
  * Regenerate:  make derive
  * ======================================================================== */
 #ifndef TR_PHI_REF_H

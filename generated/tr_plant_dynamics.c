@@ -7,7 +7,7 @@
  *              matrices column-major, as CasADi stores them
  * Total ops:   1332
  * Template:    derive/codegen/templates/kernel.c.jinja
- * Inputs:      derivation sha256 4e9d1f999bb8d544 over derive/codegen/casadi_c.py,
+ * Inputs:      derivation sha256 8174f28bb3be1c5e over derive/codegen/casadi_c.py,
  *              derive/codegen/generate.py, derive/codegen/sympy_to_casadi.py,
  *              derive/codegen/templates/_box.jinja, derive/plant.py; manifest entry plant_dynamics;
  *              sympy 1.14.0, casadi 3.8.2, jinja2 3.1.6

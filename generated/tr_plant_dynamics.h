@@ -7,7 +7,7 @@
  *              matrices column-major, as CasADi stores them
  * Total ops:   1332
  * Template:    derive/codegen/templates/kernel.h.jinja
- * Inputs:      derivation sha256 d33bf34530403717 over derive/codegen/casadi_c.py,
+ * Inputs:      derivation sha256 05c79bfda1dffc2f over derive/codegen/casadi_c.py,
  *              derive/codegen/generate.py, derive/codegen/sympy_to_casadi.py,
  *              derive/codegen/templates/_box.jinja, derive/plant.py; manifest entry plant_dynamics;
  *              sympy 1.14.0, casadi 3.8.2, jinja2 3.1.6

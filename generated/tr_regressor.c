@@ -7,7 +7,7 @@
  *              matrices column-major, as CasADi stores them
  * Total ops:   190
  * Template:    derive/codegen/templates/kernel.c.jinja
- * Inputs:      derivation sha256 5e5eb825fb929a02 over derive/codegen/casadi_c.py,
+ * Inputs:      derivation sha256 0ed5c8ba7d8e28c0 over derive/codegen/casadi_c.py,
  *              derive/codegen/generate.py, derive/codegen/sympy_to_casadi.py,
  *              derive/codegen/templates/_box.jinja, derive/kinematics.py, derive/operators.py,
  *              derive/regressor.py; manifest entry regressor; sympy 1.14.0, casadi 3.8.2, jinja2 3.1.6

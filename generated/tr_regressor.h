@@ -7,7 +7,7 @@
  *              matrices column-major, as CasADi stores them
  * Total ops:   190
  * Template:    derive/codegen/templates/kernel.h.jinja
- * Inputs:      derivation sha256 f7c64ba1072e2e9e over derive/codegen/casadi_c.py,
+ * Inputs:      derivation sha256 3888879287412ae7 over derive/codegen/casadi_c.py,
  *              derive/codegen/generate.py, derive/codegen/sympy_to_casadi.py,
  *              derive/codegen/templates/_box.jinja, derive/kinematics.py, derive/operators.py,
  *              derive/regressor.py; manifest entry regressor; sympy 1.14.0, casadi 3.8.2, jinja2 3.1.6

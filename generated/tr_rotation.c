@@ -7,7 +7,7 @@
  *              matrices column-major, as CasADi stores them
  * Total ops:   37
  * Template:    derive/codegen/templates/kernel.c.jinja
- * Inputs:      derivation sha256 3d19c3fa64b20c6e over derive/codegen/casadi_c.py,
+ * Inputs:      derivation sha256 88f5760fc55112d7 over derive/codegen/casadi_c.py,
  *              derive/codegen/generate.py, derive/codegen/sympy_to_casadi.py,
  *              derive/codegen/templates/_box.jinja, derive/kinematics.py; manifest entry rotation;
  *              sympy 1.14.0, casadi 3.8.2, jinja2 3.1.6

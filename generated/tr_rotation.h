@@ -7,7 +7,7 @@
  *              matrices column-major, as CasADi stores them
  * Total ops:   37
  * Template:    derive/codegen/templates/kernel.h.jinja
- * Inputs:      derivation sha256 528606a58f0ff145 over derive/codegen/casadi_c.py,
+ * Inputs:      derivation sha256 650e4032e069a2a9 over derive/codegen/casadi_c.py,
  *              derive/codegen/generate.py, derive/codegen/sympy_to_casadi.py,
  *              derive/codegen/templates/_box.jinja, derive/kinematics.py; manifest entry rotation;
  *              sympy 1.14.0, casadi 3.8.2, jinja2 3.1.6

@@ -7,7 +7,7 @@
  *              matrices column-major, as CasADi stores them
  * Total ops:   317
  * Template:    derive/codegen/templates/kernel.c.jinja
- * Inputs:      derivation sha256 0aa86a84b97d9896 over derive/codegen/casadi_c.py,
+ * Inputs:      derivation sha256 c59e95cd0856eb2d over derive/codegen/casadi_c.py,
  *              derive/codegen/generate.py, derive/codegen/sympy_to_casadi.py,
  *              derive/codegen/templates/_box.jinja, derive/kinematics.py, derive/operators.py,
  *              derive/propellers.py; manifest entry vehicle_inertia; sympy 1.14.0, casadi 3.8.2, jinja2

@@ -7,7 +7,7 @@
  *              matrices column-major, as CasADi stores them
  * Total ops:   317
  * Template:    derive/codegen/templates/kernel.h.jinja
- * Inputs:      derivation sha256 cff4a34736e0d94e over derive/codegen/casadi_c.py,
+ * Inputs:      derivation sha256 cb565e51339a917a over derive/codegen/casadi_c.py,
  *              derive/codegen/generate.py, derive/codegen/sympy_to_casadi.py,
  *              derive/codegen/templates/_box.jinja, derive/kinematics.py, derive/operators.py,
  *              derive/propellers.py; manifest entry vehicle_inertia; sympy 1.14.0, casadi 3.8.2, jinja2

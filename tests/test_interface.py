@@ -164,7 +164,8 @@ def test_a_work_space_too_small_for_one_kernel_does_not_compile(tmp_path):
     cmd = ["gcc", "-std=c99", "-Wall", "-Wextra", "-Wpedantic", "-Werror", "-fsyntax-only", "-I", str(GEN),
            "-I", str(CPP), str(tmp_path / "tr_controller.c")]
     subprocess.run(cmd, check=True, capture_output=True, text=True)
-    _edit(tmp_path / "tr_controller.h", "#define TR_WORK 256", f"#define TR_WORK {beta_w - 1}")
+    work = re.search(r"#define TR_WORK \d+", (CPP / "tr_controller.h").read_text()).group(0)
+    _edit(tmp_path / "tr_controller.h", work, f"#define TR_WORK {beta_w - 1}")
     bad = subprocess.run(cmd, capture_output=True, text=True)
     assert bad.returncode != 0 and "negative" in bad.stderr and "tr_beta" in bad.stderr, bad.stderr[-2000:]
 

@@ -12,6 +12,7 @@ from __future__ import annotations
 import os
 import re
 import tempfile
+from contextlib import contextmanager
 from dataclasses import dataclass
 
 import casadi as ca
@@ -31,16 +32,17 @@ class Emitted:
     sizes: dict
 
 
-def sx_inputs(kernel):
-    """One CasADi SX symbol per kernel input, with the input's shape."""
+def sx_inputs(kernel, kind=ca.SX):
+    """One CasADi symbol per kernel input, with the input's shape: SX, or MX (kind=ca.MX) for
+    a kernel whose calls of other kernels stay calls in the C."""
     out = {}
     for a in kernel.inputs:
         if a.shape == ():
-            out[a.name] = ca.SX.sym(a.name)
+            out[a.name] = kind.sym(a.name)
         elif len(a.shape) == 1:
-            out[a.name] = ca.SX.sym(a.name, a.shape[0])
+            out[a.name] = kind.sym(a.name, a.shape[0])
         else:
-            out[a.name] = ca.SX.sym(a.name, *a.shape)
+            out[a.name] = kind.sym(a.name, *a.shape)
     return out
 
 
@@ -74,7 +76,7 @@ def to_sx(tr: Translator, expr, arg) -> ca.SX:
 
 def casadi_function(kernel, casadi_of) -> ca.Function:
     """The CasADi Function tr_<name> of a kernel (SymPy-built or composed)."""
-    sx_in = sx_inputs(kernel)
+    sx_in = sx_inputs(kernel, ca.MX if kernel.symbolic == "MX" else ca.SX)
     if kernel.compose is not None:
         def composed(name):
             if name not in kernel.composes:
@@ -93,9 +95,28 @@ def casadi_function(kernel, casadi_of) -> ca.Function:
                        [a.name for a in kernel.inputs], [a.name for a in kernel.outputs])
 
 
+#: CasADi's C reads an MX input of at least this many entries in place instead of copying
+#: it into the work vector, with a static array of zeros (as long as the longest such
+#: input: 234 reals for beta's Theta_bar) standing in for a NULL argument. The work vector
+#: has a slot for every input either way, so copying them all costs no RAM and saves that
+#: array's flash; the kernels are emitted with this threshold.
+NO_COPY_ELISION = 1 << 30
+
+
+@contextmanager
+def copy_every_input():
+    """CasADi's global copy-elision threshold at NO_COPY_ELISION while emitting."""
+    old = ca.GlobalOptions.getCopyElisionMinSize()
+    ca.GlobalOptions.setCopyElisionMinSize(NO_COPY_ELISION)
+    try:
+        yield
+    finally:
+        ca.GlobalOptions.setCopyElisionMinSize(old)
+
+
 def emit(kernel, fn: ca.Function) -> Emitted:
     """Run CasADi's C code generator on fn and post-process the text."""
-    with tempfile.TemporaryDirectory() as tmp:
+    with tempfile.TemporaryDirectory() as tmp, copy_every_input():
         cwd = os.getcwd()
         os.chdir(tmp)
         try:

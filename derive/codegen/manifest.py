@@ -53,6 +53,8 @@ class Kernel:
     compose: Optional[Callable] = None
     composes: tuple = ()
     bind: bool = True
+    #: "SX": one expression graph, fully inlined; "MX": calls of the composed kernels stay calls
+    symbolic: str = "SX"
 
     @property
     def source_name(self) -> str:
@@ -68,7 +70,7 @@ class Kernel:
         """The entry as text (name, source, equations, summary, arguments), for its files' hash."""
         text = lambda args: ", ".join(f"{a.name}{list(a.shape)} {a.doc}" for a in args)
         return (f"{self.name} {self.source_name} {self.equations} {self.summary} bind={self.bind} "
-                f"composes={self.composes}: ({text(self.inputs)}) -> ({text(self.outputs)})")
+                f"composes={self.composes} symbolic={self.symbolic}: ({text(self.inputs)}) -> ({text(self.outputs)})")
 
 
 def A(name, *shape, doc=""):
@@ -104,6 +106,45 @@ def _mrac_rk4(cs, ins):
 def _fmin(a, b):
     import casadi as ca
     return ca.fmin(a, b)
+
+
+def _beta(cs, ins):
+    """(18) assembled in MX from smaller kernels, called rather than inlined: the same
+    function as control.beta (its SymPy form, the reference), built as
+
+        acc = qddot_ref - [0; Gamma_dot omega] - KP (q - q_ref) - KD (qdot - qdot_ref)
+              - theta_bar^T Phi + w
+        v   = I_{3,6}(M [acc_tran; Gamma^-1 acc_rot] - rigid_forcing + [0; sum_i tau_i])
+
+    so the C holds M, the rigid forcing, one propeller's torque tau_i (called once per
+    propeller) and Phi as separate functions and the products as loops, instead of
+    the fully expanded SX of (18)."""
+    import casadi as ca
+    from . import casadi_c
+    from .. import control, dynamics
+    from ..symbols import N_PROP_STATE
+
+    def sub(name, source, inputs, outputs):
+        return casadi_c.casadi_function(Kernel(name, source, "", "", inputs, outputs), None)
+
+    rigid = sub("beta_rigid_forcing", dynamics.rigid_forcing, (q, qdot, r_C, I, m, g), (A("f", 6),))
+    torque = sub("beta_propeller_torque", dynamics.propeller_torque,
+                 (A("col", N_PROP_STATE), Jp, A("omega", 3)), (A("tau", 3),))
+    guard = sub("beta_guard", lambda v, kappa: control.guard_component(v, 3, kappa),
+                (A("v", 6), A("kappa")), (A("v_guarded", 6),))
+    regress, mass, gdot, rates = cs("regressor"), cs("mass_matrix"), cs("euler_rates_matrix_dot"), cs("body_rates")
+    x, xd = ins["q"], ins["qdot"]
+    omega = rates(x, xd)
+    acc = (ins["qddot_ref"] - ca.vertcat(ca.DM.zeros(3, 1), ca.mtimes(gdot(x, xd), omega))
+           - ca.mtimes(ins["KP"], x - ins["q_ref"]) - ca.mtimes(ins["KD"], xd - ins["qdot_ref"])
+           - ca.mtimes(regress(x, xd, ins["m"], ins["g"]).T, ins["theta_bar"]).T + ins["w"])
+    # Gamma^-1 acc_rot is body_rates(q, acc): body_rates reads only the rotational half
+    b_acc = ca.vertcat(acc[0:3], rates(x, acc))
+    f = rigid(x, xd, ins["r_C"], ins["I"], ins["m"], ins["g"])
+    for i in range(ins["prop"].shape[1]):
+        f = f - ca.vertcat(ca.DM.zeros(3, 1), torque(ins["prop"][:, i], ins["J"], omega))
+    v = ca.mtimes(mass(x, ins["r_C"], ins["I"], ins["m"]), b_acc) - f
+    return [guard(v, ins["kappa"])]
 
 
 def _emod_rk4(cs, ins):
@@ -146,7 +187,8 @@ KERNELS = (
     Kernel("beta", control.beta, "(18)", "feedback-linearizing law",
            (q, qdot, A("q_ref", N_Q), A("qdot_ref", N_Q), A("qddot_ref", N_Q), A("w", 6), theta_bar,
             r_C, I, m, g, prop, Jp, A("KP", 6, 6), A("KD", 6, 6), A("kappa")),
-           (A("v", 6),)),
+           (A("v", 6),), compose=_beta, composes=("regressor", "mass_matrix", "euler_rates_matrix_dot",
+                                                  "body_rates"), symbolic="MX"),
     Kernel("control_input", control.control_input, "(14), (16)", "u from v",
            (A("v", 6), A("q_ref", N_Q)), (A("u", N_U, doc="[u5, u1, u2, u3, u4]"),)),
     Kernel("allocation_matrix", allocation.allocation_matrix, "(29)", "Q from geometry",
