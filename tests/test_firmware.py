@@ -11,7 +11,12 @@
    every step matches the host's double build within 1e-3 relative (norm-wise, with the
    floors of firmware/replay_io.py); the status codes are identical wherever they do not
    depend on rounding.
-4. Flash (text + data) of the image without the recorded flight < 64 KB.
+4. Flash (text + data) of the image without the recorded flight < 64 KB; the budgets of
+   benchmarks/firmware_report.py: the controller's objects, the image without the recorded
+   flight, RAM plus the linker's stack reservation.
+5. Under QEMU with -icount the image counts the instructions of every control step
+   (SysTick around tr_controller_step, a calibration loop of known length), and the
+   commands it prints are those of the plain run.
 """
 from __future__ import annotations
 
@@ -192,3 +197,53 @@ def test_flash_under_64_kb(built):
     assert mem["replay"] > 0, "the recorded flight is expected in its own .replay section"
     assert mem["flash_without_replay"] < 64 * 1024, mem
     assert mem["flash_without_replay"] + mem["replay"] < 64 * 1024, mem
+
+
+def test_controller_flash_within_budget(built):
+    """The controller's objects (tr_controller.c, the generated kernels, tr_bvls.c) in flash."""
+    _, objs = report.flash_breakdown(report.map_contributions(MAP))
+    assert "tr_beta.o" in objs and "tr_controller.o" in objs, objs
+    assert sum(objs.values()) <= report.CONTROLLER_FLASH_BUDGET, objs
+
+
+def test_image_flash_within_budget(built):
+    mem = report.memory(built)
+    assert mem["flash_without_replay"] <= report.IMAGE_FLASH_BUDGET, mem
+
+
+@pytest.mark.xfail(strict=True, reason="tr_controller is 14.7 KB of .bss in float (the parameters 4.2 KB, "
+                   "their column-major copies, the RK4 scratch of (46) 4.7 KB, the kernels' work 1.9 KB)")
+def test_ram_and_stack_within_budget(built):
+    """.data + .bss and the whole stack the linker reserves (not only the part used)."""
+    mem = report.memory(built)
+    assert mem["stack_reserved"] > 0
+    assert mem["ram"] + mem["stack_reserved"] <= report.RAM_STACK_BUDGET, mem
+
+
+# ---------------------------------------------------------------------------
+# 5. instructions of a step under QEMU -icount
+
+
+@pytest.fixture(scope="module")
+def counted(built):
+    return report.icount_run(built)
+
+
+def test_icount_run_prints_the_same_commands(counted, replays):
+    fw, _ = replays
+    assert counted.ended and counted.steps == fw.steps
+    assert counted.values == fw.values and counted.status == fw.status
+
+
+def test_every_step_is_counted(counted):
+    n, ticks = counted.calib
+    # the mps2-an386 SysTick runs at 25 MHz: 40 instructions (ns) a tick under shift=0
+    assert 2 * n / ticks == pytest.approx(40, rel=0.01), counted.calib
+    ins = counted.instructions()
+    assert len(ins) == counted.n
+    # a step that runs the law is thousands of instructions (the regressor, beta, the RK4 of
+    # 234 entries, the allocation), far below a million; one refused for its input returns early
+    full = [x for x, s in zip(ins, counted.status) if not s & ERR_MASK]
+    early = [x for x, s in zip(ins, counted.status) if s & ERR_INPUT]
+    assert full and all(2_000 < x < 1_000_000 for x in full), (min(full), max(full))
+    assert all(x < min(full) for x in early), (early, min(full))

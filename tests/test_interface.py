@@ -205,14 +205,15 @@ def test_every_generated_file_names_its_template():
 
 def test_the_manifest_names_each_function_once():
     """No entry re-wraps its source in a lambda or a helper: KERNELS holds no lambda, and an
-    entry's outputs are its source's (the manifest's own functions are the RK4 compositions)."""
+    entry's outputs are its source's (the manifest's own functions are the RK4 compositions
+    and beta's MX assembly of its parts)."""
     tree = ast.parse((ROOT / "derive" / "codegen" / "manifest.py").read_text())
     kernels_tuple = next(n for n in ast.walk(tree) if isinstance(n, ast.Assign)
                          and any(getattr(t, "id", "") == "KERNELS" for t in n.targets))
     assert not any(isinstance(n, ast.Lambda) for n in ast.walk(kernels_tuple))
     assert not any(isinstance(n, ast.keyword) and n.arg == "build" for n in ast.walk(kernels_tuple))
     helpers = {n.name for n in tree.body if isinstance(n, ast.FunctionDef)}
-    assert helpers <= {"A", "_mrac_rk4", "_emod_rk4", "_fmin"}, helpers
+    assert helpers <= {"A", "_mrac_rk4", "_emod_rk4", "_fmin", "_beta"}, helpers
 
 
 def test_hand_written_c_lives_in_cpp_and_templates_hold_no_c_of_their_own():
