@@ -1,7 +1,7 @@
 /* ========================================================================
  * GENERATED FILE - DO NOT EDIT BY HAND.
  * Template:    derive/codegen/templates/bind_kernels.cpp.jinja
- * Inputs:      derivation sha256 51478569ff033e0e over derive/codegen/templates/_box.jinja,
+ * Inputs:      derivation sha256 835f617d257700b9 over derive/codegen/templates/_box.jinja,
  *              derive/codegen/generate.py; manifest entries rotation, euler_rates_matrix,
  *              euler_rates_matrix_dot, body_rates, mass_matrix, vehicle_inertia, rotor_terms,
  *              dynamics_forces, input_matrix, regressor, theta, phi_ref, beta, control_input,

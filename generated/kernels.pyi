@@ -1,6 +1,6 @@
 # GENERATED FILE - DO NOT EDIT BY HAND. Regenerate: make derive
 # Template: derive/codegen/templates/kernels.pyi.jinja
-# Inputs:   derivation sha256 90e0dd613fbd2060 over derive/interface.py, derive/symbols.py,
+# Inputs:   derivation sha256 34b2c931ccf78fd3 over derive/interface.py, derive/symbols.py,
 #           derive/codegen/render_interface.py, derive/codegen/generate.py, cpp/bind_allocation.pyi,
 #           cpp/bind_controller.pyi, cpp/sim/bind_sim.pyi; manifest entries rotation,
 #           euler_rates_matrix, euler_rates_matrix_dot, body_rates, mass_matrix, vehicle_inertia,

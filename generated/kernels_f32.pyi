@@ -1,6 +1,6 @@
 # GENERATED FILE - DO NOT EDIT BY HAND. Regenerate: make derive
 # Template: derive/codegen/templates/kernels.pyi.jinja
-# Inputs:   derivation sha256 27de4154e07f1f8e over derive/interface.py, derive/symbols.py,
+# Inputs:   derivation sha256 651009778254c3d2 over derive/interface.py, derive/symbols.py,
 #           derive/codegen/render_interface.py, derive/codegen/generate.py, cpp/bind_allocation.pyi,
 #           cpp/bind_controller.pyi; manifest entries rotation, euler_rates_matrix,
 #           euler_rates_matrix_dot, body_rates, mass_matrix, vehicle_inertia, rotor_terms,

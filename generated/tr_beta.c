@@ -7,7 +7,7 @@
  *              matrices column-major, as CasADi stores them
  * Total ops:   61
  * Template:    derive/codegen/templates/kernel.c.jinja
- * Inputs:      derivation sha256 6fbac74e1fcb74ef over derive/codegen/casadi_c.py,
+ * Inputs:      derivation sha256 86463756e8659b8d over derive/codegen/casadi_c.py,
  *              derive/codegen/generate.py, derive/codegen/sympy_to_casadi.py,
  *              derive/codegen/templates/_box.jinja, derive/control.py, derive/dynamics.py,
  *              derive/kinematics.py, derive/operators.py, derive/propellers.py, derive/regressor.py,

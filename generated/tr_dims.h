@@ -1,7 +1,7 @@
 /* ========================================================================
  * GENERATED FILE - DO NOT EDIT BY HAND.
  * Template:    derive/codegen/templates/tr_dims.h.jinja
- * Inputs:      derivation sha256 5e0f27900bf94573 over derive/allocation.py,
+ * Inputs:      derivation sha256 8100c8e3514f841a over derive/allocation.py,
  *              derive/codegen/casadi_c.py, derive/codegen/generate.py,
  *              derive/codegen/render_interface.py, derive/codegen/sympy_to_casadi.py,
  *              derive/codegen/templates/_box.jinja, derive/control.py, derive/dynamics.py,

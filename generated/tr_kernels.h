@@ -1,7 +1,7 @@
 /* ========================================================================
  * GENERATED FILE - DO NOT EDIT BY HAND.
  * Template:    derive/codegen/templates/tr_kernels.h.jinja
- * Inputs:      derivation sha256 2d506b39cf882fb1 over derive/codegen/templates/_box.jinja,
+ * Inputs:      derivation sha256 ad9615505d034cc8 over derive/codegen/templates/_box.jinja,
  *              derive/codegen/generate.py; every manifest entry; sympy 1.14.0, casadi 3.8.2, jinja2
  *              3.1.6
  * Regenerate:  make derive

@@ -120,9 +120,10 @@ def _beta(cs, ins):
     propeller) and Phi as separate functions and the products as loops, instead of
     the fully expanded SX of (18)."""
     import casadi as ca
-    from . import casadi_c
+
     from .. import control, dynamics
     from ..symbols import N_PROP_STATE
+    from . import casadi_c
 
     def sub(name, source, inputs, outputs):
         return casadi_c.casadi_function(Kernel(name, source, "", "", inputs, outputs), None)
