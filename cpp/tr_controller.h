@@ -30,7 +30,7 @@ extern "C" {
  * derive/interface.py into tr_interface.h. */
 
 /* entries of the kernels' work space (TR_RUN checks each call against it): tr_beta's TR_BETA_SZ_W,
- * the largest (an MX kernel: CasADi counts a slot for every matrix input it reads in place) */
+ * the largest (an MX kernel: its work holds a copy of every input, Theta_bar's 234 entries among them) */
 #define TR_WORK 476
 
 /* Caller-owned controller state. */
