@@ -1,6 +1,6 @@
 # GENERATED FILE - DO NOT EDIT BY HAND. Regenerate: make derive
 # Template: derive/codegen/templates/kernels.pyi.jinja
-# Inputs:   derivation sha256 2927f6cf7395e402 over derive/interface.py, derive/symbols.py,
+# Inputs:   derivation sha256 0a1e163af09eff2f over derive/interface.py, derive/symbols.py,
 #           derive/codegen/render_interface.py, derive/codegen/generate.py, cpp/bind_allocation.pyi,
 #           cpp/bind_controller.pyi, cpp/sim/bind_sim.pyi; manifest entries rotation,
 #           euler_rates_matrix, euler_rates_matrix_dot, body_rates, mass_matrix, vehicle_inertia,

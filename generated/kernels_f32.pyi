@@ -1,6 +1,6 @@
 # GENERATED FILE - DO NOT EDIT BY HAND. Regenerate: make derive
 # Template: derive/codegen/templates/kernels.pyi.jinja
-# Inputs:   derivation sha256 460fdc6b5bc72058 over derive/interface.py, derive/symbols.py,
+# Inputs:   derivation sha256 c7fe8e11a2d39413 over derive/interface.py, derive/symbols.py,
 #           derive/codegen/render_interface.py, derive/codegen/generate.py, cpp/bind_allocation.pyi,
 #           cpp/bind_controller.pyi; manifest entries rotation, euler_rates_matrix,
 #           euler_rates_matrix_dot, body_rates, mass_matrix, vehicle_inertia, rotor_terms,

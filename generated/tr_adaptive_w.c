@@ -7,7 +7,7 @@
  *              matrices column-major, as CasADi stores them
  * Total ops:   1209
  * Template:    derive/codegen/templates/kernel.c.jinja
- * Inputs:      derivation sha256 f01adf111ab948bb over derive/codegen/casadi_c.py,
+ * Inputs:      derivation sha256 553edbb357eb8980 over derive/codegen/casadi_c.py,
  *              derive/codegen/generate.py, derive/codegen/sympy_to_casadi.py,
  *              derive/codegen/templates/_box.jinja, derive/mrac.py, derive/symbols.py; manifest entry
  *              adaptive_w; sympy 1.14.0, casadi 3.8.2, jinja2 3.1.6

@@ -7,7 +7,7 @@
  *              matrices column-major, as CasADi stores them
  * Total ops:   4331
  * Template:    derive/codegen/templates/kernel.h.jinja
- * Inputs:      derivation sha256 6fb495d7b31a4e29 over derive/codegen/casadi_c.py,
+ * Inputs:      derivation sha256 0e4f3b8ca776a279 over derive/codegen/casadi_c.py,
  *              derive/codegen/generate.py, derive/codegen/sympy_to_casadi.py,
  *              derive/codegen/templates/_box.jinja, derive/mrac.py, derive/symbols.py; manifest entry
  *              mrac_rhs; sympy 1.14.0, casadi 3.8.2, jinja2 3.1.6

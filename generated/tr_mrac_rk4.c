@@ -7,7 +7,7 @@
  *              matrices column-major, as CasADi stores them
  * Total ops:   25712
  * Template:    derive/codegen/templates/kernel.c.jinja
- * Inputs:      derivation sha256 cd807d46b63f6640 over derive/codegen/casadi_c.py,
+ * Inputs:      derivation sha256 e0a23a735c51e6a2 over derive/codegen/casadi_c.py,
  *              derive/codegen/generate.py, derive/codegen/sympy_to_casadi.py,
  *              derive/codegen/templates/_box.jinja, derive/mrac.py, derive/symbols.py; manifest entries
  *              constraint_h, mrac_rhs, mrac_rk4; sympy 1.14.0, casadi 3.8.2, jinja2 3.1.6

@@ -164,7 +164,8 @@ def test_a_work_space_too_small_for_one_kernel_does_not_compile(tmp_path):
     cmd = ["gcc", "-std=c99", "-Wall", "-Wextra", "-Wpedantic", "-Werror", "-fsyntax-only", "-I", str(GEN),
            "-I", str(CPP), str(tmp_path / "tr_controller.c")]
     subprocess.run(cmd, check=True, capture_output=True, text=True)
-    _edit(tmp_path / "tr_controller.h", "#define TR_WORK 256", f"#define TR_WORK {beta_w - 1}")
+    work = re.search(r"#define TR_WORK \d+", (CPP / "tr_controller.h").read_text()).group(0)
+    _edit(tmp_path / "tr_controller.h", work, f"#define TR_WORK {beta_w - 1}")
     bad = subprocess.run(cmd, capture_output=True, text=True)
     assert bad.returncode != 0 and "negative" in bad.stderr and "tr_beta" in bad.stderr, bad.stderr[-2000:]
 
@@ -204,14 +205,15 @@ def test_every_generated_file_names_its_template():
 
 def test_the_manifest_names_each_function_once():
     """No entry re-wraps its source in a lambda or a helper: KERNELS holds no lambda, and an
-    entry's outputs are its source's (the manifest's own functions are the RK4 compositions)."""
+    entry's outputs are its source's (the manifest's own functions are the RK4 compositions
+    and beta's MX assembly of its parts)."""
     tree = ast.parse((ROOT / "derive" / "codegen" / "manifest.py").read_text())
     kernels_tuple = next(n for n in ast.walk(tree) if isinstance(n, ast.Assign)
                          and any(getattr(t, "id", "") == "KERNELS" for t in n.targets))
     assert not any(isinstance(n, ast.Lambda) for n in ast.walk(kernels_tuple))
     assert not any(isinstance(n, ast.keyword) and n.arg == "build" for n in ast.walk(kernels_tuple))
     helpers = {n.name for n in tree.body if isinstance(n, ast.FunctionDef)}
-    assert helpers <= {"A", "_mrac_rk4", "_emod_rk4", "_fmin"}, helpers
+    assert helpers <= {"A", "_mrac_rk4", "_emod_rk4", "_fmin", "_beta"}, helpers
 
 
 def test_hand_written_c_lives_in_cpp_and_templates_hold_no_c_of_their_own():
