@@ -49,6 +49,16 @@
 #include "tr_kernels.h"
 #include "tr_mrac_step.h"
 
+/* beta's argument and result arrays: an MX kernel of calls needs sz_arg / sz_res entries, more than
+ * its 16 inputs and 1 output (its headers say how many; older sources have no such macros). */
+#ifdef TR_BETA_SZ_ARG
+#define BENCH_BETA_SZ_ARG TR_BETA_SZ_ARG
+#define BENCH_BETA_SZ_RES TR_BETA_SZ_RES
+#else
+#define BENCH_BETA_SZ_ARG 16
+#define BENCH_BETA_SZ_RES 1
+#endif
+
 #define BENCH_PI 3.14159265358979323846
 /* the propellers' spin signs, runtime/core/geometry.py's SPIN_SIGNS: step_bench.py defines them */
 #ifndef BENCH_SPIN_SIGNS
@@ -337,7 +347,7 @@ static void build_inputs(int n, const tr_controller* c_end) {
     const tr_meas* m = &g_seq[k].meas;
     const tr_ref* r = &g_seq[k].ref;
     int iw[1];
-    double wk[256], phi_ref = 0.0;
+    double wk[TR_WORK], phi_ref = 0.0;
     if (k == 0) x->v_tran_prev[2] = p->m * p->g;
     else memcpy(x->v_tran_prev, g_in[k - 1].v, sizeof x->v_tran_prev);
     {
@@ -389,7 +399,7 @@ static const char* const part_names[P_N] = {
 static double time_part(int part, int n, const tr_controller* c_end) {
   const tr_params* p = &g_init.par;
   int iw[1];
-  double wk[256], acc = 0.0, t0, t1;
+  double wk[TR_WORK], acc = 0.0, t0, t1;
   int k;
   t0 = now_ns();
   for (k = 0; k < n; ++k) {
@@ -418,10 +428,10 @@ static double time_part(int part, int n, const tr_controller* c_end) {
       } break;
       case P_BETA: {
         double out[6];
-        const double* arg[16] = {m->q,      m->qdot, x->q_ref, x->qd_ref, x->qdd_ref, x->w,     g_init.theta_bar,
-                                 p->r_C,    g_init.I, &p->m,   &p->g,     x->prop,    p->J,     g_init.KP,
-                                 g_init.KD, &p->kappa};
-        double* res[1] = {out};
+        const double* arg[BENCH_BETA_SZ_ARG] = {m->q,      m->qdot, x->q_ref, x->qd_ref, x->qdd_ref, x->w,
+                                                g_init.theta_bar, p->r_C, g_init.I, &p->m, &p->g, x->prop,
+                                                p->J,      g_init.KP, g_init.KD, &p->kappa};
+        double* res[BENCH_BETA_SZ_RES] = {out};
         tr_beta(arg, res, iw, wk, 0);
         acc += out[5];
       } break;
