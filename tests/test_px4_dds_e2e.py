@@ -61,8 +61,8 @@ def fly_dds(tmp_path, domain, duration, faults=(), mission_s=None, state_rate_hz
 
 def test_the_readme_mission_flies_over_dds_and_ends_disarmed(tmp_path, dds_domain):
     """The README's DDS flight, PX4's state topics at the loop's rate: the whole 30 s mission through the
-    rope's jerk, the landing, and PX4 disarmed at the end. benchmarks/link_flight_study.py: 12 of 12 such
-    flights completed, 6 of them with stress-ng --cpu 2 running (BENCHMARKS.md, docs/px4-dds.md)."""
+    rope's jerk, the landing, and PX4 disarmed at the end. benchmarks/link_flight_study.py: 6 of 6 such
+    flights completed, 3 of them with stress-ng --cpu 2 running (BENCHMARKS.md, docs/px4-dds.md)."""
     summary, events, sitl = fly_dds(tmp_path, dds_domain, duration=50.0, state_rate_hz=150)
     assert summary["outcome"] == "OK" and summary["failsafe_bits"] == 0
     m = json.loads((tmp_path / "run" / "metrics.json").read_text())
