@@ -63,11 +63,18 @@ def tiltmrac(*args) -> list[str]:
     return [sys.executable, "-m", "tiltmrac.runtime.cli", *args]
 
 
+def start_load(stress: str | None, cpus: int) -> subprocess.Popen | None:
+    """``cpus`` cores of stress-ng (the path ``stress``) busy for longer than a flight; None for no load."""
+    if not cpus or stress is None:
+        return None
+    return subprocess.Popen([stress, "--cpu", str(cpus), "--timeout", f"{int(SITL_S + 30)}s", "--quiet"],
+                            stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+
+
 def fly_once(work: Path, cpus: int, stress: str) -> dict:
     """One README flight with ``cpus`` cores of stress-ng; the row of the study (see the module docstring)."""
     ap, mc, link = free_port(), free_port(), str(work / "servos")
-    load = (subprocess.Popen([stress, "--cpu", str(cpus), "--timeout", f"{int(SITL_S + 30)}s", "--quiet"],
-                             stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL) if cpus else None)
+    load = start_load(stress, cpus)
     sitl = subprocess.Popen(tiltmrac("sitl", SCENARIO, "--duration", str(SITL_S), "--autopilot", f"udpout:127.0.0.1:{ap}",
                                      "--mocap", f"udpout:127.0.0.1:{mc}", "--servo-link", link),
                             stdin=subprocess.DEVNULL, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)

@@ -41,7 +41,7 @@ import numpy as np
 
 ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT / "benchmarks"))
-from flight_load_study import CONFIG, FLY_TIMEOUT_S, SCENARIO, SITL_S, free_port, row, stress_ng, tiltmrac, wilson  # noqa: E402
+from flight_load_study import CONFIG, FLY_TIMEOUT_S, SCENARIO, SITL_S, free_port, row, start_load, stress_ng, tiltmrac, wilson  # noqa: E402
 from machine import cpu_name, write_section  # noqa: E402
 
 BEGIN, END = "<!-- link-flights:begin -->", "<!-- link-flights:end -->"
@@ -57,8 +57,7 @@ def fly_once(work: Path, link: str, domain: int, cpus: int = 0, stress: str | No
     """One README flight over ``link`` (a key of LINKS) with ``cpus`` cores of stress-ng (the path
     ``stress``) busy throughout; the study's row."""
     ap, mc, pty = free_port(), free_port(), str(work / "servos")
-    load = (subprocess.Popen([stress, "--cpu", str(cpus), "--timeout", f"{int(SITL_S + 30)}s", "--quiet"],
-                             stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL) if cpus and stress else None)
+    load = start_load(stress, cpus)
     sitl_args, fly_sets = LINKS[link]
     if not sitl_args:
         sitl_args = ["--autopilot", f"udpout:127.0.0.1:{ap}"]

@@ -141,8 +141,8 @@ class WaypointReference:
 
     The same minimum-jerk segments as ``waypoint_trajectory`` and ``waypoint_profile``, by the
     same formulas (``_blend``) in the same order, but on Python floats, with the segment found by
-    bisection: about 15 us a call where the array functions take about 0.3 ms on a scalar t
-    (NumPy's per-call overhead: a fifth of the flight loop's compute at 150 Hz, before). The
+    bisection: 13 us a call (``Scenario.reference_at``) where the array functions took 0.44 ms on a
+    scalar t (NumPy's per-call overhead: a third of the flight loop's compute at 150 Hz, before). The
     values agree to the last bit or two (NumPy's vectorized ``x ** 3`` and libm's ``pow`` round
     differently in about 5 % of cases); tests/test_reference_scalar.py checks it.
 
