@@ -590,7 +590,7 @@ NATIVE_PARTS = (
     ("RK4 of (46) in its span: one pass rebuilds Theta_hat", "tr_mrac_span_rebuild_46", "tr_mrac_span_rebuild_46"),
     ("e^T P e, e^T M e, e^T P B, e^T M B (axis-coupled P, M)", "tr_mrac_step_invariants_axis",
      "tr_mrac_step_invariants_axis"),
-    ("beta (18)", "tr_beta", "tr_beta"),
+    ("beta (18) given a_hat = Theta_bar^T Phi - w (D-36)", "tr_beta_given", "tr_beta_given"),
     ("e^T P e, e^T M e, e^T P B, e^T M B", "tr_mrac_step_invariants", "tr_mrac_step_invariants"),
     ("w (36) (on the span path with the gain weight at the sample, one pass)", "W_FUNCTION", "W_FUNCTION"),
     ("allocation, Theorem 4.2", "tr_allocate_independent", "tr_allocate_independent"),

@@ -505,6 +505,7 @@ int32_t tr_controller_step(tr_controller* c, casadi_real t, const tr_meas* meas,
   const tr_params* p = &c->par;
   casadi_real q_ref[6], qd_ref[6], qdd_ref[6], e[TR_NE], phi[TR_NPHI], w[6], v[6], u[5], prop[24], T[4], alpha[4];
   casadi_real phi_ref, phi_rate, phi_acc, s0 = c->s_theta, two_pi = TR_C(2.0) * TR_PI;
+  casadi_real a_hat[6]; /* beta's estimated term Theta_bar^T Phi - w, m/s², rad/s² */
   tr_mrac_invariants iv;
   int32_t status = 0;
   int i;
@@ -526,23 +527,24 @@ int32_t tr_controller_step(tr_controller* c, casadi_real t, const tr_meas* meas,
     casadi_real* res[1] = {phi};
     TR_RUN(c, tr_regressor, arg, res);
   }
+  /* w (36) and beta's a_hat = Theta_bar^T Phi - w in one pass over the adapted rows; no law: w = 0 */
   if (p->law == TR_LAW_NONE) {
-    for (i = 0; i < 6; ++i) w[i] = TR_C(0.0);
+    tr_mrac_adaptive_w_rows(p->adapt == TR_ADAPT_BLOCKS, c->theta_bar, c->theta_bar, phi, w, a_hat);
   } else if (c->mrac_span) {
     /* the gain weight summed afresh with w: the span path's end weight comes from the Gram matrix,
        whose rounding must not accumulate from step to step (D-35) */
     s0 = tr_mrac_adaptive_w_weight(p->adapt == TR_ADAPT_BLOCKS, c->theta_hat, c->theta_bar, phi,
-                                           c->inv_gamma[0], w);
+                                           c->inv_gamma[0], w, a_hat);
   } else {
-    tr_mrac_adaptive_w_rows(p->adapt == TR_ADAPT_BLOCKS, c->theta_hat, c->theta_bar, phi, w); /* D-19: zero off the blocks */
+    tr_mrac_adaptive_w_rows(p->adapt == TR_ADAPT_BLOCKS, c->theta_hat, c->theta_bar, phi, w, a_hat); /* D-19: zero off the blocks */
   }
   tr_propeller_state(c, meas, prop);
   {
-    /* beta calls its parts: they take arg and res slots after its own 16 and 1 */
-    const casadi_real* arg[TR_BETA_SZ_ARG] = {meas->q, meas->qdot, q_ref, qd_ref, qdd_ref, w, c->theta_bar, p->r_C,
-                                              c->I, &p->m, &p->g, prop, p->J, c->KP, c->KD, &p->kappa};
-    casadi_real* res[TR_BETA_SZ_RES] = {v};
-    TR_RUN(c, tr_beta, arg, res);
+    /* (18) as one SX graph given a_hat (D-36) */
+    const casadi_real* arg[TR_BETA_GIVEN_SZ_ARG] = {meas->q, meas->qdot, q_ref, qd_ref, qdd_ref, a_hat, p->r_C,
+                                                    c->I, &p->m, &p->g, prop, p->J, c->KP, c->KD, &p->kappa};
+    casadi_real* res[TR_BETA_GIVEN_SZ_RES] = {v};
+    TR_RUN(c, tr_beta_given, arg, res);
   }
   {
     const casadi_real* arg[2] = {v, q_ref};

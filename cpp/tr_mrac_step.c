@@ -206,29 +206,37 @@ void tr_mrac_adaptive_w(const casadi_real* theta_hat, const casadi_real* theta_b
 }
 
 void tr_mrac_adaptive_w_rows(int block, const casadi_real* theta_hat, const casadi_real* theta_bar,
-                             const casadi_real* phi, casadi_real* w) {
+                             const casadi_real* phi, casadi_real* w, casadi_real* a_hat) {
   int i, j, lo, hi;
   for (j = 0; j < NC; ++j) {
-    casadi_real s = TR_C(0.0);
+    casadi_real s = TR_C(0.0), a = TR_C(0.0);
     tr_mrac_rows(block, j, &lo, &hi);
-    for (i = lo; i < hi; ++i) s += (theta_hat[i + NR * j] - theta_bar[i + NR * j]) * phi[i];
+    for (i = lo; i < hi; ++i) {
+      const casadi_real th = theta_hat[i + NR * j];
+      s += (th - theta_bar[i + NR * j]) * phi[i];
+      a += th * phi[i];
+    }
     w[j] = -s;
+    a_hat[j] = a;
   }
 }
 
 casadi_real tr_mrac_adaptive_w_weight(int block, const casadi_real* theta_hat, const casadi_real* theta_bar,
-                                      const casadi_real* phi, casadi_real inv_gamma, casadi_real* w) {
+                                      const casadi_real* phi, casadi_real inv_gamma, casadi_real* w,
+                                      casadi_real* a_hat) {
   casadi_real s2 = TR_C(0.0);
   int i, j, lo, hi;
   for (j = 0; j < NC; ++j) {
-    casadi_real s = TR_C(0.0), acc = TR_C(0.0);
+    casadi_real s = TR_C(0.0), acc = TR_C(0.0), a = TR_C(0.0);
     tr_mrac_rows(block, j, &lo, &hi);
     for (i = lo; i < hi; ++i) {
-      const casadi_real d = theta_hat[i + NR * j] - theta_bar[i + NR * j];
+      const casadi_real th = theta_hat[i + NR * j], d = th - theta_bar[i + NR * j];
       s += d * phi[i];
       acc += d * d;
+      a += th * phi[i];
     }
     w[j] = -s;
+    a_hat[j] = a;
     s2 += acc;
   }
   return s2 * inv_gamma;

@@ -59,14 +59,17 @@ void tr_mrac_adaptive_w(const casadi_real* theta_hat, const casadi_real* theta_b
                         casadi_real* w);
 
 /* w of (36) over the adapted rows only (block as for (46)): equal to tr_mrac_adaptive_w when dTheta is
- * zero off the blocks, as D-19 keeps it. */
+ * zero off the blocks, as D-19 keeps it; and from the same pass beta's estimated term of (18),
+ * a_hat = Theta_bar^T Phi - w = Theta_hat^T Phi (6,), m/s², rad/s², summed over the adapted rows
+ * (off them Theta_hat = Theta_bar = 0 under block = 1: tr_controller_init refuses anything else). */
 void tr_mrac_adaptive_w_rows(int block, const casadi_real* theta_hat, const casadi_real* theta_bar,
-                             const casadi_real* phi, casadi_real* w);
+                             const casadi_real* phi, casadi_real* w, casadi_real* a_hat);
 
-/* tr_mrac_adaptive_w_rows and, from the same pass, the gain weight sum dTheta_ij^2 * inv_gamma of a
- * uniform Gamma (the span path's s at the sample, summed afresh from the entries every step). */
+/* tr_mrac_adaptive_w_rows (w and a_hat) and, from the same pass, the gain weight sum dTheta_ij^2 * inv_gamma
+ * of a uniform Gamma (the span path's s at the sample, summed afresh from the entries every step). */
 casadi_real tr_mrac_adaptive_w_weight(int block, const casadi_real* theta_hat, const casadi_real* theta_bar,
-                                      const casadi_real* phi, casadi_real inv_gamma, casadi_real* w);
+                                      const casadi_real* phi, casadi_real inv_gamma, casadi_real* w,
+                                      casadi_real* a_hat);
 
 /* One RK4 step of (47) over dt (block as for (46)). */
 void tr_mrac_rk4_47(int block, const casadi_real* theta_hat, const casadi_real* phi, const casadi_real* gamma,

@@ -47,19 +47,25 @@ def rate_map(q) -> sp.Matrix:
     return sp.diag(sp.eye(3), euler_rates_matrix_inv(q))
 
 
-def beta(q, qdot, q_ref, qdot_ref, qddot_ref, w, theta_bar, r_C, I, m, g, prop, J, KP, KD, kappa):
-    """(18) v = beta (6,): [inertial force (N); body moment about A (N m)].
+def beta_given(q, qdot, q_ref, qdot_ref, qddot_ref, a_hat, r_C, I, m, g, prop, J, KP, KD, kappa):
+    """(18) v (6,) given the estimated term a_hat = Theta_bar^T Phi - w (6,), m/s², rad/s²
+    (with w of (36) it is Theta_hat^T Phi): [inertial force (N); body moment about A (N m)].
 
     M_bar, f_bar are (3)-(5) with the estimates r_C, I; the propeller terms are
     known from measurements. I_{3,6} keeps the vertical force away from zero.
     """
     Gdot_w = euler_rates_matrix_dot(q, qdot) * body_rates(q, qdot)
     acc = (qddot_ref - sp.Matrix.vstack(sp.zeros(3, 1), Gdot_w)
-           - KP * (q - q_ref) - KD * (qdot - qdot_ref)
-           - theta_bar.T * regressor(q, qdot, m, g) + w)
+           - KP * (q - q_ref) - KD * (qdot - qdot_ref) - a_hat)
     # M (B acc), not (M B) acc: a matrix-vector product less in the generated C
     v = mass_matrix(q, r_C, I, m) * (rate_map(q) * acc) - forcing(q, qdot, r_C, I, m, g, prop, J)
     return guard_component(v, 3, kappa)
+
+
+def beta(q, qdot, q_ref, qdot_ref, qddot_ref, w, theta_bar, r_C, I, m, g, prop, J, KP, KD, kappa):
+    """(18) v = beta (6,) in the paper's arguments: beta_given with a_hat = Theta_bar^T Phi(q, qdot) - w."""
+    a_hat = theta_bar.T * regressor(q, qdot, m, g) - w
+    return beta_given(q, qdot, q_ref, qdot_ref, qddot_ref, a_hat, r_C, I, m, g, prop, J, KP, KD, kappa)
 
 
 def control_input(v, q_ref) -> sp.Matrix:

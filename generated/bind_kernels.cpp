@@ -1,12 +1,13 @@
 /* ========================================================================
  * GENERATED FILE - DO NOT EDIT BY HAND.
  * Template:    derive/codegen/templates/bind_kernels.cpp.jinja
- * Inputs:      derivation sha256 835f617d257700b9 over derive/codegen/templates/_box.jinja,
+ * Inputs:      derivation sha256 ed4a5cb33f8f53c6 over derive/codegen/templates/_box.jinja,
  *              derive/codegen/generate.py; manifest entries rotation, euler_rates_matrix,
  *              euler_rates_matrix_dot, body_rates, mass_matrix, vehicle_inertia, rotor_terms,
- *              dynamics_forces, input_matrix, regressor, theta, phi_ref, beta, control_input,
- *              allocation_matrix, lyapunov_p, constraint_h, barrier_v, eta, adaptive_w, mrac_rhs,
- *              emod_rhs, mrac_rk4, emod_rk4, plant_dynamics; sympy 1.14.0, casadi 3.8.2, jinja2 3.1.6
+ *              dynamics_forces, input_matrix, regressor, theta, phi_ref, beta, beta_given,
+ *              control_input, allocation_matrix, lyapunov_p, constraint_h, barrier_v, eta, adaptive_w,
+ *              mrac_rhs, emod_rhs, mrac_rk4, emod_rk4, plant_dynamics; sympy 1.14.0, casadi 3.8.2,
+ *              jinja2 3.1.6
  * Regenerate:  make derive
  * ======================================================================== */
 // pybind11 glue for the generated kernels: validate, copy to column-major,
@@ -407,6 +408,67 @@ void bind_generated(py::module_& m) {
   "Arguments: q (6,), qdot (6,), q_ref (6,), qdot_ref (6,), qddot_ref (6,), w (6,), theta_bar (39, 6), r_C (3,), I (3, 3), m (), g (), prop (6, 4), J (3,), KP (6, 6), KD (6, 6), kappa ().\n"
   "Returns: v (6,).\n"
   "Generated from derive.control.beta; see docs/kernels.md.");
+  m.def("beta_given", [](py::handle q_, py::handle qdot_, py::handle q_ref_, py::handle qdot_ref_, py::handle qddot_ref_, py::handle a_hat_, py::handle r_C_, py::handle I_, py::handle m_, py::handle g_, py::handle prop_, py::handle J_, py::handle KP_, py::handle KD_, py::handle kappa_) {
+    casadi_real in_q[6];
+    load(q_, "beta_given", "q", {6}, in_q);
+    casadi_real in_qdot[6];
+    load(qdot_, "beta_given", "qdot", {6}, in_qdot);
+    casadi_real in_q_ref[6];
+    load(q_ref_, "beta_given", "q_ref", {6}, in_q_ref);
+    casadi_real in_qdot_ref[6];
+    load(qdot_ref_, "beta_given", "qdot_ref", {6}, in_qdot_ref);
+    casadi_real in_qddot_ref[6];
+    load(qddot_ref_, "beta_given", "qddot_ref", {6}, in_qddot_ref);
+    casadi_real in_a_hat[6];
+    load(a_hat_, "beta_given", "a_hat", {6}, in_a_hat);
+    casadi_real in_r_C[3];
+    load(r_C_, "beta_given", "r_C", {3}, in_r_C);
+    casadi_real in_I[9];
+    load(I_, "beta_given", "I", {3, 3}, in_I);
+    casadi_real in_m[1];
+    load(m_, "beta_given", "m", {}, in_m);
+    casadi_real in_g[1];
+    load(g_, "beta_given", "g", {}, in_g);
+    casadi_real in_prop[24];
+    load(prop_, "beta_given", "prop", {6, 4}, in_prop);
+    casadi_real in_J[3];
+    load(J_, "beta_given", "J", {3}, in_J);
+    casadi_real in_KP[36];
+    load(KP_, "beta_given", "KP", {6, 6}, in_KP);
+    casadi_real in_KD[36];
+    load(KD_, "beta_given", "KD", {6, 6}, in_KD);
+    casadi_real in_kappa[1];
+    load(kappa_, "beta_given", "kappa", {}, in_kappa);
+    casadi_real out_v[6];
+    const casadi_real* arg[TR_BETA_GIVEN_SZ_ARG + 1] = {in_q, in_qdot, in_q_ref, in_qdot_ref, in_qddot_ref, in_a_hat, in_r_C, in_I, in_m, in_g, in_prop, in_J, in_KP, in_KD, in_kappa};
+    casadi_real* res[TR_BETA_GIVEN_SZ_RES + 1] = {out_v};
+    int iw[TR_BETA_GIVEN_SZ_IW + 1];
+    casadi_real w[TR_BETA_GIVEN_SZ_W + 1];
+    {
+      py::gil_scoped_release nogil;
+      tr_beta_given(arg, res, iw, w, 0);
+    }
+    return store(out_v, {6});
+  },
+  py::arg("q"),
+  py::arg("qdot"),
+  py::arg("q_ref"),
+  py::arg("qdot_ref"),
+  py::arg("qddot_ref"),
+  py::arg("a_hat"),
+  py::arg("r_C"),
+  py::arg("I"),
+  py::arg("m"),
+  py::arg("g"),
+  py::arg("prop"),
+  py::arg("J"),
+  py::arg("KP"),
+  py::arg("KD"),
+  py::arg("kappa"),
+  "feedback-linearizing law given a_hat = Theta_bar^T Phi - w, paper eq. (18).\n\n"
+  "Arguments: q (6,), qdot (6,), q_ref (6,), qdot_ref (6,), qddot_ref (6,), a_hat (6,), r_C (3,), I (3, 3), m (), g (), prop (6, 4), J (3,), KP (6, 6), KD (6, 6), kappa ().\n"
+  "Returns: v (6,).\n"
+  "Generated from derive.control.beta_given; see docs/kernels.md.");
   m.def("control_input", [](py::handle v_, py::handle q_ref_) {
     casadi_real in_v[6];
     load(v_, "control_input", "v", {6}, in_v);

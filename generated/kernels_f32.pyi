@@ -1,12 +1,13 @@
 # GENERATED FILE - DO NOT EDIT BY HAND. Regenerate: make derive
 # Template: derive/codegen/templates/kernels.pyi.jinja
-# Inputs:   derivation sha256 c7fe8e11a2d39413 over derive/interface.py, derive/symbols.py,
+# Inputs:   derivation sha256 d6f1d2f23b3c77bd over derive/interface.py, derive/symbols.py,
 #           derive/codegen/render_interface.py, derive/codegen/generate.py, cpp/bind_allocation.pyi,
 #           cpp/bind_controller.pyi; manifest entries rotation, euler_rates_matrix,
 #           euler_rates_matrix_dot, body_rates, mass_matrix, vehicle_inertia, rotor_terms,
-#           dynamics_forces, input_matrix, regressor, theta, phi_ref, beta, control_input,
-#           allocation_matrix, lyapunov_p, constraint_h, barrier_v, eta, adaptive_w, mrac_rhs,
-#           emod_rhs, mrac_rk4, emod_rk4, plant_dynamics; sympy 1.14.0, casadi 3.8.2, jinja2 3.1.6
+#           dynamics_forces, input_matrix, regressor, theta, phi_ref, beta, beta_given,
+#           control_input, allocation_matrix, lyapunov_p, constraint_h, barrier_v, eta, adaptive_w,
+#           mrac_rhs, emod_rhs, mrac_rk4, emod_rk4, plant_dynamics; sympy 1.14.0, casadi 3.8.2,
+#           jinja2 3.1.6
 """Typing stub of tiltmrac.kernels_f32 (the float build: casadi_real = float; kernels take and return float64 arrays, the structs' arrays are float32 views; no Flight; see docs/kernels.md)."""
 import numpy as np
 from numpy.typing import NDArray
@@ -52,6 +53,9 @@ def phi_ref(v_tran: Array, theta_ref: float, psi_ref: float, kappa: float) -> fl
 
 def beta(q: Array, qdot: Array, q_ref: Array, qdot_ref: Array, qddot_ref: Array, w: Array, theta_bar: Array, r_C: Array, I: Array, m: float, g: float, prop: Array, J: Array, KP: Array, KD: Array, kappa: float) -> Array:
     """feedback-linearizing law, eq. (18). Returns v (6,)."""
+
+def beta_given(q: Array, qdot: Array, q_ref: Array, qdot_ref: Array, qddot_ref: Array, a_hat: Array, r_C: Array, I: Array, m: float, g: float, prop: Array, J: Array, KP: Array, KD: Array, kappa: float) -> Array:
+    """feedback-linearizing law given a_hat = Theta_bar^T Phi - w, eq. (18). Returns v (6,)."""
 
 def control_input(v: Array, q_ref: Array) -> Array:
     """u from v, eq. (14), (16). Returns u (5,)."""

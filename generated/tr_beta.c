@@ -7,7 +7,7 @@
  *              matrices column-major, as CasADi stores them
  * Total ops:   61
  * Template:    derive/codegen/templates/kernel.c.jinja
- * Inputs:      derivation sha256 86463756e8659b8d over derive/codegen/casadi_c.py,
+ * Inputs:      derivation sha256 6ca75846d9c6e1b7 over derive/codegen/casadi_c.py,
  *              derive/codegen/generate.py, derive/codegen/sympy_to_casadi.py,
  *              derive/codegen/templates/_box.jinja, derive/control.py, derive/dynamics.py,
  *              derive/kinematics.py, derive/operators.py, derive/propellers.py, derive/regressor.py,
@@ -1088,12 +1088,12 @@ static int casadi_f0(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   /* #29: @12 = mac(@16,@17,@12) */
   casadi_mtimes_dense(w16, 1, 39, w17, 6, w12, 0);
   /* #30: @12 = @12' */
-  /* #31: @6 = (@6-@12) */
+  /* #31: @14 = input[5][0] */
+  casadi_copy(arg[5], 6, w14);
+  /* #32: @12 = (@12-@14) */
+  for (i=0, rr=w12, cs=w14; i<6; ++i) (*rr++) -= (*cs++);
+  /* #33: @6 = (@6-@12) */
   for (i=0, rr=w06, cs=w12; i<6; ++i) (*rr++) -= (*cs++);
-  /* #32: @12 = input[5][0] */
-  casadi_copy(arg[5], 6, w12);
-  /* #33: @6 = (@6+@12) */
-  for (i=0, rr=w06, cs=w12; i<6; ++i) (*rr++) += (*cs++);
   /* #34: @11 = @6[:3] */
   for (rr=w11, cs=w06+0; cs!=w06+3; cs+=1) *rr++ = *cs;
   /* #35: @18 = tr_body_rates(@1, @6) */

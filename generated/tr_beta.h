@@ -7,7 +7,7 @@
  *              matrices column-major, as CasADi stores them
  * Total ops:   61
  * Template:    derive/codegen/templates/kernel.h.jinja
- * Inputs:      derivation sha256 0148a691de8dbff9 over derive/codegen/casadi_c.py,
+ * Inputs:      derivation sha256 4b7d0c3272925c2a over derive/codegen/casadi_c.py,
  *              derive/codegen/generate.py, derive/codegen/sympy_to_casadi.py,
  *              derive/codegen/templates/_box.jinja, derive/control.py, derive/dynamics.py,
  *              derive/kinematics.py, derive/operators.py, derive/propellers.py, derive/regressor.py,

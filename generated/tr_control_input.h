@@ -7,7 +7,7 @@
  *              matrices column-major, as CasADi stores them
  * Total ops:   41
  * Template:    derive/codegen/templates/kernel.h.jinja
- * Inputs:      derivation sha256 2b8d087449ee83a7 over derive/codegen/casadi_c.py,
+ * Inputs:      derivation sha256 8fe25a3fa1d62a59 over derive/codegen/casadi_c.py,
  *              derive/codegen/generate.py, derive/codegen/sympy_to_casadi.py,
  *              derive/codegen/templates/_box.jinja, derive/control.py, derive/dynamics.py,
  *              derive/kinematics.py, derive/operators.py, derive/propellers.py, derive/regressor.py,

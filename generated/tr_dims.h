@@ -1,7 +1,7 @@
 /* ========================================================================
  * GENERATED FILE - DO NOT EDIT BY HAND.
  * Template:    derive/codegen/templates/tr_dims.h.jinja
- * Inputs:      derivation sha256 7f70889a6bf4b1d8 over derive/allocation.py,
+ * Inputs:      derivation sha256 55357d3e78bab3bd over derive/allocation.py,
  *              derive/codegen/casadi_c.py, derive/codegen/generate.py,
  *              derive/codegen/render_interface.py, derive/codegen/sympy_to_casadi.py,
  *              derive/codegen/templates/_box.jinja, derive/control.py, derive/dynamics.py,
@@ -252,6 +252,44 @@
 #define TR_BETA_IN_kappa_NUMEL 1
 #define TR_BETA_OUT_v 0
 #define TR_BETA_OUT_v_NUMEL 6
+
+/* tr_beta_given: feedback-linearizing law given a_hat = Theta_bar^T Phi - w */
+#define TR_BETA_GIVEN_SZ_ARG 18
+#define TR_BETA_GIVEN_SZ_RES 2
+#define TR_BETA_GIVEN_SZ_IW 0
+#define TR_BETA_GIVEN_SZ_W 107
+#define TR_BETA_GIVEN_IN_q 0
+#define TR_BETA_GIVEN_IN_q_NUMEL 6
+#define TR_BETA_GIVEN_IN_qdot 1
+#define TR_BETA_GIVEN_IN_qdot_NUMEL 6
+#define TR_BETA_GIVEN_IN_q_ref 2
+#define TR_BETA_GIVEN_IN_q_ref_NUMEL 6
+#define TR_BETA_GIVEN_IN_qdot_ref 3
+#define TR_BETA_GIVEN_IN_qdot_ref_NUMEL 6
+#define TR_BETA_GIVEN_IN_qddot_ref 4
+#define TR_BETA_GIVEN_IN_qddot_ref_NUMEL 6
+#define TR_BETA_GIVEN_IN_a_hat 5
+#define TR_BETA_GIVEN_IN_a_hat_NUMEL 6
+#define TR_BETA_GIVEN_IN_r_C 6
+#define TR_BETA_GIVEN_IN_r_C_NUMEL 3
+#define TR_BETA_GIVEN_IN_I 7
+#define TR_BETA_GIVEN_IN_I_NUMEL 9
+#define TR_BETA_GIVEN_IN_m 8
+#define TR_BETA_GIVEN_IN_m_NUMEL 1
+#define TR_BETA_GIVEN_IN_g 9
+#define TR_BETA_GIVEN_IN_g_NUMEL 1
+#define TR_BETA_GIVEN_IN_prop 10
+#define TR_BETA_GIVEN_IN_prop_NUMEL 24
+#define TR_BETA_GIVEN_IN_J 11
+#define TR_BETA_GIVEN_IN_J_NUMEL 3
+#define TR_BETA_GIVEN_IN_KP 12
+#define TR_BETA_GIVEN_IN_KP_NUMEL 36
+#define TR_BETA_GIVEN_IN_KD 13
+#define TR_BETA_GIVEN_IN_KD_NUMEL 36
+#define TR_BETA_GIVEN_IN_kappa 14
+#define TR_BETA_GIVEN_IN_kappa_NUMEL 1
+#define TR_BETA_GIVEN_OUT_v 0
+#define TR_BETA_GIVEN_OUT_v_NUMEL 6
 
 /* tr_control_input: u from v */
 #define TR_CONTROL_INPUT_SZ_ARG 2

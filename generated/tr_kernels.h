@@ -1,7 +1,7 @@
 /* ========================================================================
  * GENERATED FILE - DO NOT EDIT BY HAND.
  * Template:    derive/codegen/templates/tr_kernels.h.jinja
- * Inputs:      derivation sha256 ad9615505d034cc8 over derive/codegen/templates/_box.jinja,
+ * Inputs:      derivation sha256 0050ea49cd50bce6 over derive/codegen/templates/_box.jinja,
  *              derive/codegen/generate.py; every manifest entry; sympy 1.14.0, casadi 3.8.2, jinja2
  *              3.1.6
  * Regenerate:  make derive
@@ -23,6 +23,7 @@
 #include "tr_theta.h"
 #include "tr_phi_ref.h"
 #include "tr_beta.h"
+#include "tr_beta_given.h"
 #include "tr_control_input.h"
 #include "tr_allocation_matrix.h"
 #include "tr_allocate_independent.h"

@@ -7,7 +7,7 @@
  *              matrices column-major, as CasADi stores them
  * Total ops:   39
  * Template:    derive/codegen/templates/kernel.c.jinja
- * Inputs:      derivation sha256 39030a895436d83e over derive/codegen/casadi_c.py,
+ * Inputs:      derivation sha256 7eb350cc0964aa36 over derive/codegen/casadi_c.py,
  *              derive/codegen/generate.py, derive/codegen/sympy_to_casadi.py,
  *              derive/codegen/templates/_box.jinja, derive/control.py, derive/dynamics.py,
  *              derive/kinematics.py, derive/operators.py, derive/propellers.py, derive/regressor.py,

@@ -7,7 +7,7 @@
  *              matrices column-major, as CasADi stores them
  * Total ops:   39
  * Template:    derive/codegen/templates/kernel.h.jinja
- * Inputs:      derivation sha256 d98181b1f6340dfe over derive/codegen/casadi_c.py,
+ * Inputs:      derivation sha256 a98bf6149d9a0615 over derive/codegen/casadi_c.py,
  *              derive/codegen/generate.py, derive/codegen/sympy_to_casadi.py,
  *              derive/codegen/templates/_box.jinja, derive/control.py, derive/dynamics.py,
  *              derive/kinematics.py, derive/operators.py, derive/propellers.py, derive/regressor.py,

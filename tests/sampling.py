@@ -104,6 +104,13 @@ def sample(name: str, rng):
                 rng.uniform(-0.5, 0.5, (39, 6)), rng.uniform(-0.2, 0.2, 3), spd(rng, 3, 0.05), mass(rng),
                 rng.uniform(9.7, 9.9), propellers(rng), prop_inertia(rng), spd(rng, 6, 20), spd(rng, 6, 5),
                 rng.uniform(0.01, 1.0))
+    if name == "beta_given":
+        # beta's domain, with a_hat = Theta_bar^T Phi - w as the control step forms it
+        from oracle import paper
+        args = sample("beta", rng)
+        (q, qd, q_ref, qd_ref, qdd_ref, w, theta_bar), rest = args[:7], args[7:]
+        a_hat = theta_bar.T @ paper.regressor(q, qd, rest[2], rest[3]) - w
+        return (q, qd, q_ref, qd_ref, qdd_ref, a_hat, *rest)
     if name == "control_input":
         return (rng.uniform(-30, 30, 6), pose(rng))
     if name == "allocation_matrix":
@@ -141,6 +148,6 @@ def allocation_input(rng):
 
 KERNEL_NAMES = ("rotation", "euler_rates_matrix", "euler_rates_matrix_dot", "body_rates", "mass_matrix",
                 "vehicle_inertia", "rotor_terms", "dynamics_forces", "input_matrix", "regressor", "theta",
-                "phi_ref", "beta", "control_input", "allocation_matrix", "allocate", "allocate_bounded",
+                "phi_ref", "beta", "beta_given", "control_input", "allocation_matrix", "allocate", "allocate_bounded",
                 "lyapunov_p", "constraint_h", "barrier_v", "eta", "adaptive_w", "mrac_rhs", "emod_rhs",
                 "mrac_rk4", "emod_rk4")

@@ -50,7 +50,7 @@ def controller_kernels() -> list[str]:
 
 
 def test_the_closure_holds_the_controllers_kernels():
-    assert {"beta", "regressor", "control_input", "allocate"} <= set(controller_kernels())
+    assert {"beta_given", "regressor", "control_input", "allocate"} <= set(controller_kernels())
 
 
 @pytest.mark.parametrize("name", [pytest.param(n, marks=pytest.mark.xfail(strict=True, reason=NOT_YET[n]))

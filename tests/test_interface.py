@@ -149,7 +149,7 @@ def _kernel_names() -> set:
 def test_every_kernel_call_of_the_step_checks_its_work_size():
     source = (CPP / "tr_controller.c").read_text()
     used = {m for m in re.findall(r"\btr_(\w+)\b", source) if m in _kernel_names()}
-    assert used >= {"regressor", "beta", "control_input", "phi_ref", "allocate_equal", "allocate_independent",
+    assert used >= {"regressor", "beta_given", "control_input", "phi_ref", "allocate_equal", "allocate_independent",
                     "allocation_matrix", "lyapunov_p"}
     for name in used:
         calls = re.findall(rf"[\w(]*\(?[^\n]*\btr_{name}\b[^\n]*", source)
@@ -157,8 +157,8 @@ def test_every_kernel_call_of_the_step_checks_its_work_size():
 
 
 def test_a_work_space_too_small_for_one_kernel_does_not_compile(tmp_path):
-    """With TR_WORK below tr_beta's SZ_W the controller is refused by the compiler."""
-    beta_w = int(re.search(r"#define TR_BETA_SZ_W (\d+)", (GEN / "tr_dims.h").read_text()).group(1))
+    """With TR_WORK below tr_beta_given's SZ_W the controller is refused by the compiler."""
+    beta_w = int(re.search(r"#define TR_BETA_GIVEN_SZ_W (\d+)", (GEN / "tr_dims.h").read_text()).group(1))
     for name in ("tr_controller.c", "tr_controller.h"):   # the copy's header is the one the copy includes
         shutil.copy(CPP / name, tmp_path / name)
     cmd = ["gcc", "-std=c99", "-Wall", "-Wextra", "-Wpedantic", "-Werror", "-fsyntax-only", "-I", str(GEN),
@@ -167,7 +167,7 @@ def test_a_work_space_too_small_for_one_kernel_does_not_compile(tmp_path):
     work = re.search(r"#define TR_WORK \d+", (CPP / "tr_controller.h").read_text()).group(0)
     _edit(tmp_path / "tr_controller.h", work, f"#define TR_WORK {beta_w - 1}")
     bad = subprocess.run(cmd, capture_output=True, text=True)
-    assert bad.returncode != 0 and "negative" in bad.stderr and "tr_beta" in bad.stderr, bad.stderr[-2000:]
+    assert bad.returncode != 0 and "negative" in bad.stderr and "tr_beta_given" in bad.stderr, bad.stderr[-2000:]
 
 
 def test_each_size_has_one_definition():
@@ -206,14 +206,14 @@ def test_every_generated_file_names_its_template():
 def test_the_manifest_names_each_function_once():
     """No entry re-wraps its source in a lambda or a helper: KERNELS holds no lambda, and an
     entry's outputs are its source's (the manifest's own functions are the RK4 compositions
-    and beta's MX assembly of its parts)."""
+    and beta's assembly of its parts, in MX and as beta_given's one SX graph)."""
     tree = ast.parse((ROOT / "derive" / "codegen" / "manifest.py").read_text())
     kernels_tuple = next(n for n in ast.walk(tree) if isinstance(n, ast.Assign)
                          and any(getattr(t, "id", "") == "KERNELS" for t in n.targets))
     assert not any(isinstance(n, ast.Lambda) for n in ast.walk(kernels_tuple))
     assert not any(isinstance(n, ast.keyword) and n.arg == "build" for n in ast.walk(kernels_tuple))
     helpers = {n.name for n in tree.body if isinstance(n, ast.FunctionDef)}
-    assert helpers <= {"A", "_mrac_rk4", "_emod_rk4", "_fmin", "_beta"}, helpers
+    assert helpers <= {"A", "_mrac_rk4", "_emod_rk4", "_fmin", "_beta", "_beta_given", "_beta_law", "_beta_parts"}, helpers
 
 
 def test_hand_written_c_lives_in_cpp_and_templates_hold_no_c_of_their_own():

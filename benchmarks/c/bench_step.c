@@ -312,6 +312,36 @@ typedef struct {
 static bench_inputs* g_in;
 static double g_theta_alt[TR_NTHETA];
 
+/* beta (18) as tr_controller_step calls it: tr_beta_given of a_hat = Theta_bar^T Phi - w (D-36)
+ * where generated/ has it, else tr_beta of w and Theta_bar. */
+#ifdef TR_BETA_GIVEN_SZ_ARG
+#define BENCH_BETA_NAME "tr_beta_given"
+static void bench_beta(const bench_inputs* x, const tr_meas* m, double* out, double* wk) {
+  const tr_params* p = &g_init.par;
+  double a_hat[6];
+  int iw[1], i, j;
+  const double* arg[TR_BETA_GIVEN_SZ_ARG] = {m->q, m->qdot, x->q_ref, x->qd_ref, x->qdd_ref, a_hat, p->r_C,
+                                             g_init.I, &p->m, &p->g, x->prop, p->J, g_init.KP, g_init.KD, &p->kappa};
+  double* res[TR_BETA_GIVEN_SZ_RES] = {out};
+  for (j = 0; j < 6; ++j) {
+    a_hat[j] = -x->w[j];
+    for (i = 0; i < TR_NPHI; ++i) a_hat[j] += g_init.theta_bar[i + TR_NPHI * j] * x->phi[i];
+  }
+  tr_beta_given(arg, res, iw, wk, 0);
+}
+#else
+#define BENCH_BETA_NAME "tr_beta"
+static void bench_beta(const bench_inputs* x, const tr_meas* m, double* out, double* wk) {
+  const tr_params* p = &g_init.par;
+  int iw[1];
+  const double* arg[BENCH_BETA_SZ_ARG] = {m->q,      m->qdot, x->q_ref, x->qd_ref, x->qdd_ref, x->w,
+                                          g_init.theta_bar, p->r_C, g_init.I, &p->m, &p->g, x->prop,
+                                          p->J,      g_init.KP, g_init.KD, &p->kappa};
+  double* res[BENCH_BETA_SZ_RES] = {out};
+  tr_beta(arg, res, iw, wk, 0);
+}
+#endif
+
 /* tr_mrac_rk4_46 with its leading 'block' flag (D-19) when it has one: -DBENCH_RK4_BLOCK_ARG */
 #ifdef BENCH_RK4_BLOCK_ARG
 #define BENCH_RK4_46(...) tr_mrac_rk4_46(!g_adapt_full, __VA_ARGS__)
@@ -369,13 +399,7 @@ static void build_inputs(int n, const tr_controller* c_end) {
       tr_regressor(arg, res, iw, wk, 0);
     }
     bench_w(c_end, x->phi, x->w);
-    {
-      const double* arg[16] = {m->q,      m->qdot, x->q_ref, x->qd_ref, x->qdd_ref, x->w,     g_init.theta_bar,
-                               p->r_C,    g_init.I, &p->m,   &p->g,     x->prop,    p->J,     g_init.KP,
-                               g_init.KD, &p->kappa};
-      double* res[1] = {x->v};
-      tr_beta(arg, res, iw, wk, 0);
-    }
+    bench_beta(x, m, x->v, wk);
     {
       const double* arg[2] = {x->v, x->q_ref};
       double* res[1] = {x->u};
@@ -392,7 +416,7 @@ static void build_inputs(int n, const tr_controller* c_end) {
 enum { P_PHI_REF, P_REGRESSOR, P_ADAPTIVE_W, P_BETA, P_CONTROL_INPUT, P_ALLOCATE, P_ALLOC_MATRIX_TRIG,
        P_INVARIANTS, P_RK4_46, P_GAIN_WEIGHT, P_N };
 static const char* const part_names[P_N] = {
-    "tr_phi_ref", "tr_regressor", BENCH_W_NAME, "tr_beta", "tr_control_input", "tr_allocate_independent",
+    "tr_phi_ref", "tr_regressor", BENCH_W_NAME, BENCH_BETA_NAME, "tr_control_input", "tr_allocate_independent",
     "tr_allocation_matrix + 4 cos/sin (unrealized check)", "tr_mrac_step_invariants", "tr_mrac_rk4_46",
     "h, V at the sample (234-term sum) + end-state check"};
 
@@ -428,11 +452,7 @@ static double time_part(int part, int n, const tr_controller* c_end) {
       } break;
       case P_BETA: {
         double out[6];
-        const double* arg[BENCH_BETA_SZ_ARG] = {m->q,      m->qdot, x->q_ref, x->qd_ref, x->qdd_ref, x->w,
-                                                g_init.theta_bar, p->r_C, g_init.I, &p->m, &p->g, x->prop,
-                                                p->J,      g_init.KP, g_init.KD, &p->kappa};
-        double* res[BENCH_BETA_SZ_RES] = {out};
-        tr_beta(arg, res, iw, wk, 0);
+        bench_beta(x, m, out, wk);
         acc += out[5];
       } break;
       case P_CONTROL_INPUT: {

@@ -108,17 +108,10 @@ def _fmin(a, b):
     return ca.fmin(a, b)
 
 
-def _beta(cs, ins):
-    """(18) assembled in MX from smaller kernels, called rather than inlined: the same
-    function as control.beta (its SymPy form, the reference), built as
-
-        acc = qddot_ref - [0; Gamma_dot omega] - KP (q - q_ref) - KD (qdot - qdot_ref)
-              - theta_bar^T Phi + w
-        v   = I_{3,6}(M [acc_tran; Gamma^-1 acc_rot] - rigid_forcing + [0; sum_i tau_i])
-
-    so the C holds M, the rigid forcing, one propeller's torque tau_i (called once per
-    propeller) and Phi as separate functions and the products as loops, instead of
-    the fully expanded SX of (18)."""
+def _beta_parts(never_inline=False):
+    """CasADi SX Functions of the parts of (18) the manifest has no kernel for: the rigid
+    forcing, one propeller's torque tau_i and I_{3,6}. never_inline keeps a call of tau_i a
+    call inside an SX graph (one copy of it in the C, called once per propeller)."""
     import casadi as ca
 
     from .. import control, dynamics
@@ -131,21 +124,56 @@ def _beta(cs, ins):
     rigid = sub("beta_rigid_forcing", dynamics.rigid_forcing, (q, qdot, r_C, I, m, g), (A("f", 6),))
     torque = sub("beta_propeller_torque", dynamics.propeller_torque,
                  (A("col", N_PROP_STATE), Jp, A("omega", 3)), (A("tau", 3),))
+    if never_inline:
+        sym = torque.sx_in()
+        torque = ca.Function(torque.name(), sym, torque.call(sym), torque.name_in(), torque.name_out(),
+                             {"never_inline": True})
     guard = sub("beta_guard", lambda v, kappa: control.guard_component(v, 3, kappa),
                 (A("v", 6), A("kappa")), (A("v_guarded", 6),))
-    regress, mass, gdot, rates = cs("regressor"), cs("mass_matrix"), cs("euler_rates_matrix_dot"), cs("body_rates")
+    return rigid, torque, guard
+
+
+def _beta_law(cs, ins, a_hat, parts):
+    """v of (18) from the estimated term a_hat (6,), on the CasADi forms of the parts:
+
+        acc = qddot_ref - [0; Gamma_dot omega] - KP (q - q_ref) - KD (qdot - qdot_ref) - a_hat
+        v   = I_{3,6}(M [acc_tran; Gamma^-1 acc_rot] - rigid_forcing + [0; sum_i tau_i])"""
+    import casadi as ca
+
+    rigid, torque, guard = parts
+    mass, gdot, rates = cs("mass_matrix"), cs("euler_rates_matrix_dot"), cs("body_rates")
     x, xd = ins["q"], ins["qdot"]
     omega = rates(x, xd)
     acc = (ins["qddot_ref"] - ca.vertcat(ca.DM.zeros(3, 1), ca.mtimes(gdot(x, xd), omega))
-           - ca.mtimes(ins["KP"], x - ins["q_ref"]) - ca.mtimes(ins["KD"], xd - ins["qdot_ref"])
-           - ca.mtimes(regress(x, xd, ins["m"], ins["g"]).T, ins["theta_bar"]).T + ins["w"])
+           - ca.mtimes(ins["KP"], x - ins["q_ref"]) - ca.mtimes(ins["KD"], xd - ins["qdot_ref"]) - a_hat)
     # Gamma^-1 acc_rot is body_rates(q, acc): body_rates reads only the rotational half
     b_acc = ca.vertcat(acc[0:3], rates(x, acc))
     f = rigid(x, xd, ins["r_C"], ins["I"], ins["m"], ins["g"])
     for i in range(ins["prop"].shape[1]):
         f = f - ca.vertcat(ca.DM.zeros(3, 1), torque(ins["prop"][:, i], ins["J"], omega))
     v = ca.mtimes(mass(x, ins["r_C"], ins["I"], ins["m"]), b_acc) - f
-    return [guard(v, ins["kappa"])]
+    return guard(v, ins["kappa"])
+
+
+def _beta(cs, ins):
+    """(18) assembled in MX from smaller kernels, called rather than inlined: the same
+    function as control.beta (its SymPy form, the reference), with
+    a_hat = theta_bar^T Phi - w, so the C holds M, the rigid forcing, one propeller's
+    torque tau_i (called once per propeller) and Phi as separate functions and the
+    products as loops, instead of the fully expanded SX of (18). The paper's signature,
+    bound for the tests; the control step calls beta_given."""
+    import casadi as ca
+
+    a_hat = ca.mtimes(cs("regressor")(ins["q"], ins["qdot"], ins["m"], ins["g"]).T, ins["theta_bar"]).T - ins["w"]
+    return [_beta_law(cs, ins, a_hat, _beta_parts())]
+
+
+def _beta_given(cs, ins):
+    """(18) given a_hat (control.beta_given) as ONE SX graph composed from the parts' SX
+    Functions (products stay factored as the parts write them, not SymPy-expanded), with
+    common subexpressions merged by casadi_c (casadi.cse): sin/cos of q are evaluated once.
+    Each propeller's torque stays a call of one static copy (four calls): decision D-36."""
+    return [_beta_law(cs, ins, ins["a_hat"], _beta_parts(never_inline=True))]
 
 
 def _emod_rk4(cs, ins):
@@ -190,6 +218,11 @@ KERNELS = (
             r_C, I, m, g, prop, Jp, A("KP", 6, 6), A("KD", 6, 6), A("kappa")),
            (A("v", 6),), compose=_beta, composes=("regressor", "mass_matrix", "euler_rates_matrix_dot",
                                                   "body_rates"), symbolic="MX"),
+    Kernel("beta_given", control.beta_given, "(18)", "feedback-linearizing law given a_hat = Theta_bar^T Phi - w",
+           (q, qdot, A("q_ref", N_Q), A("qdot_ref", N_Q), A("qddot_ref", N_Q),
+            A("a_hat", 6, doc="m/s², rad/s²: Theta_hat^T Phi"), r_C, I, m, g, prop, Jp, A("KP", 6, 6), A("KD", 6, 6),
+            A("kappa")),
+           (A("v", 6),), compose=_beta_given, composes=("mass_matrix", "euler_rates_matrix_dot", "body_rates")),
     Kernel("control_input", control.control_input, "(14), (16)", "u from v",
            (A("v", 6), A("q_ref", N_Q)), (A("u", N_U, doc="[u5, u1, u2, u3, u4]"),)),
     Kernel("allocation_matrix", allocation.allocation_matrix, "(29)", "Q from geometry",

@@ -256,6 +256,12 @@ def beta(q, qdot, q_ref, qdot_ref, qddot_ref, w, theta_bar, r_C, I, m, g, prop, 
     """(18) with errata 5: v = I_{3,6}( Mbar blockdiag(1_3, Gamma^-1)
     [qddot_ref - [0; Gamma_dot omega] - KP (q - q_ref) - KD (qdot - qdot_ref)
      - Theta_bar^T Phi + w] - fbar_dyn ), Mbar, fbar_dyn = (3)-(5) with r_C, I."""
+    a_hat = theta_bar.T @ regressor(q, qdot, m, g) - w
+    return beta_given(q, qdot, q_ref, qdot_ref, qddot_ref, a_hat, r_C, I, m, g, prop, J, KP, KD, kappa)
+
+
+def beta_given(q, qdot, q_ref, qdot_ref, qddot_ref, a_hat, r_C, I, m, g, prop, J, KP, KD, kappa):
+    """(18) with the bracket's estimated term a_hat = Theta_bar^T Phi - w given (6,)."""
     q = np.asarray(q, dtype=float)
     qdot = np.asarray(qdot, dtype=float)
     Gam = euler_rates_matrix(q)
@@ -263,12 +269,10 @@ def beta(q, qdot, q_ref, qdot_ref, qddot_ref, w, theta_bar, r_C, I, m, g, prop, 
     omega = body_rates(q, qdot)
     Mbar = mass_matrix(q, r_C, I, m)
     fbar = dynamics_forces(q, qdot, r_C, I, m, g, prop, J)
-    Phi = regressor(q, qdot, m, g)
     blk = np.block([[np.eye(3), np.zeros((3, 3))],
                     [np.zeros((3, 3)), np.linalg.inv(Gam)]])
     bracket = (qddot_ref - np.concatenate([np.zeros(3), Gam_dot @ omega])
-               - KP @ (q - q_ref) - KD @ (qdot - qdot_ref)
-               - theta_bar.T @ Phi + w)
+               - KP @ (q - q_ref) - KD @ (qdot - qdot_ref) - a_hat)
     return I_in(Mbar @ blk @ bracket - fbar, 3, kappa)
 
 
