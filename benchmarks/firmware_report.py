@@ -386,7 +386,7 @@ def figures(elf: Path, map_path: Path) -> dict:
     _, objs = flash_breakdown(map_contributions(map_path))
     rep = icount_run(elf)
     ins = sorted(rep.instructions()[1:])   # step 0 starts the filters: the others are the steady step
-    return {"controller": sum(objs.values()), "beta": objs.get("tr_beta.o", 0),
+    return {"controller": sum(objs.values()), "beta": objs.get("tr_beta_given.o", objs.get("tr_beta.o", 0)),
             "image": mem["flash_without_replay"], "ram": mem["ram"], "stack_reserved": mem["stack_reserved"],
             "stack_used": rep.stack, "ram_stack": mem["ram"] + mem["stack_reserved"],
             "ins_median": ins[len(ins) // 2], "ins_max": ins[-1], "calib": rep.calib, "n_steps": len(ins)}
@@ -400,7 +400,7 @@ def before_after() -> list[str]:
     a, b = figures(base_elf, base_map), figures(ELF, MAP)
     us = lambda n: f"{n / TARGET_HZ * 1e6:.1f} µs"
     rows = [("controller flash (its objects, from the link map)", "controller", f"≤ {CONTROLLER_FLASH_BUDGET}"),
-            ("&nbsp;&nbsp;of which `tr_beta.o`", "beta", ""),
+            ("&nbsp;&nbsp;of which β (`tr_beta_given.o`, D-36; `tr_beta.o` before)", "beta", ""),
             ("image flash without the recorded flight", "image", f"≤ {IMAGE_FLASH_BUDGET}"),
             ("RAM (data + bss)", "ram", ""),
             ("stack reserved by the linker script", "stack_reserved", ""),

@@ -207,7 +207,7 @@ CONTROLLER_FLASH_GUARD, IMAGE_FLASH_GUARD = 24 * 1024, 34 * 1024
 
 def _controller_objects():
     _, objs = report.flash_breakdown(report.map_contributions(MAP))
-    assert "tr_beta.o" in objs and "tr_controller.o" in objs, objs
+    assert "tr_beta_given.o" in objs and "tr_controller.o" in objs, objs
     return objs
 
 
