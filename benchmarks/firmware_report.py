@@ -11,7 +11,8 @@ host's double build once, and replaces the section between
 of the file is kept).
 
   * flash = .isr_vector + .text + .rodata + .replay + .ARM.* + .data (its load
-    image); RAM = .data + .bss (the 16 KB stack reservation is listed apart).
+    image); RAM = .data + .bss, the controller's state (tr_controller) beside it
+    (the linker script's stack reservation is listed apart).
     The recorded flight (.replay: replay_meas, replay_ref, replay_t,
     replay_params, a test fixture) is reported on its own, and the 64 KB
     target applies to the image without it.
@@ -183,6 +184,20 @@ def symbols(elf: Path = ELF) -> set[str]:
         if parts:
             names.add(parts[-1])
     return names
+
+
+def symbol_sizes(elf: Path = ELF) -> dict[str, int]:
+    """Bytes of every sized symbol of the image (arm-none-eabi-nm -S)."""
+    out = {}
+    for line in run(["arm-none-eabi-nm", "-S", str(elf)]).splitlines():
+        parts = line.split()
+        if len(parts) == 4:
+            out[parts[3]] = int(parts[1], 16)
+    return out
+
+
+#: The firmware's tr_controller (firmware/replay.c: static tr_controller controller).
+STATE_SYMBOL = "controller"
 
 
 def double_arithmetic(names: set[str]) -> list[str]:
@@ -479,6 +494,8 @@ def render() -> str:
     L.append(f"| flash (text + data) of the whole image, recorded flight included | {mem['flash']} | |")
     L.append(f"| &nbsp;&nbsp;of which the recorded flight (`.replay`, {fw.n} samples) | {mem['replay']} | |")
     L.append(f"| RAM (data + bss) | {mem['ram']} ({mem['data']} + {mem['bss']}) | |")
+    L.append(f"| &nbsp;&nbsp;of which the controller's state (`tr_controller`) | "
+             f"{symbol_sizes().get(STATE_SYMBOL, 0)} | |")
     L.append(f"| deepest stack chain from `main` (static, -fstack-usage) | {total} | |")
     L.append(f"| stack used under QEMU (painted stack, high-water mark) | {fw.stack} | |")
     L.append(f"| stack reserved by the linker script | {mem['stack_reserved']} | |")

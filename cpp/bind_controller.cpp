@@ -254,7 +254,7 @@ void bind_controller(py::module_& m) {
         py::array_t<double> out({TR_NE, TR_NE});
         auto v = out.mutable_unchecked<2>();
         for (int i = 0; i < TR_NE; ++i)
-          for (int j = 0; j < TR_NE; ++j) v(i, j) = static_cast<double>(c.state().par.P[TR_NE * i + j]);
+          for (int j = 0; j < TR_NE; ++j) v(i, j) = static_cast<double>(c.state().par.P[i + TR_NE * j]); // column-major
         return out;
       }, "P of (40) the controller uses (12, 12).")
       .def_property_readonly("steps", [](const Controller& c) { return c.state().steps; });

@@ -16,21 +16,20 @@
 #include "tr_mrac_step.h"
 
 #define TR_PI TR_C(3.14159265358979323846)
-typedef int (*tr_kernel)(const casadi_real** arg, casadi_real** res, int* iw, casadi_real* w, int mem);
-
-/* Calls a generated kernel with the state's work space (all kernels here need no iw). */
-static void tr_run(tr_controller* c, tr_kernel f, const casadi_real** arg, casadi_real** res) {
-  int iw[1];
-  (void)f(arg, res, iw, c->work, 0);
-}
-
-/* tr_run of kernel f (tr_<name>), refused at compile time unless f's sizes (tr_<name>_SZ_*,
- * generated/tr_dims.h) fit the work space, the one iw entry and the arg, res arrays given. */
-#define TR_RUN(c, f, arg, res)                                                                       \
-  ((void)sizeof(char[(f##_SZ_W <= TR_WORK && f##_SZ_IW <= 1 &&                                     \
-                      f##_SZ_ARG <= (int)(sizeof arg / sizeof arg[0]) &&                            \
-                      f##_SZ_RES <= (int)(sizeof res / sizeof res[0])) ? 1 : -1]),                  \
-   tr_run(c, f, arg, res))
+/* Calls the generated kernel f (tr_<name>) with the state's work space, refused at compile time unless
+ * f's sizes (tr_<name>_SZ_*, generated/tr_dims.h) fit the work space, the one iw entry and the arg, res
+ * arrays given. A direct call, not one through a pointer, so that the firmware's static stack bound
+ * (benchmarks/firmware_report.py) sees every callee. */
+#define TR_RUN(c, f, arg, res)                                                                         \
+  do {                                                                                                 \
+    int tr_iw_[1];                                                                                     \
+    (void)sizeof(char[(f##_SZ_W <= TR_WORK && f##_SZ_IW <= 1 &&                                        \
+                       f##_SZ_ARG <= (int)(sizeof arg / sizeof arg[0]) &&                               \
+                       f##_SZ_RES <= (int)(sizeof res / sizeof res[0]))                                 \
+                          ? 1                                                                          \
+                          : -1]);                                                                      \
+    (void)f(arg, res, tr_iw_, (c)->scratch.work, 0);                                                   \
+  } while (0)
 
 #define TR_NAME_(name) #name,
 static const char tr_fields[][TR_FIELD_NAME_SIZE] = {TR_PARAMS_FIELDS(TR_NAME_)}; /* pure read-only data */
@@ -117,16 +116,27 @@ static int tr_finite(const casadi_real* x, int n) {
   return 1;
 }
 
-/* Row-major n x n -> column-major (the transpose). */
+/* Row-major rows x cols -> column-major (the transpose). */
 static void tr_transpose(const casadi_real* a, int rows, int cols, casadi_real* out) {
   int i, j;
   for (i = 0; i < rows; ++i)
     for (j = 0; j < cols; ++j) out[i + rows * j] = a[j + cols * i];
 }
 
-/* Symmetric (to a relative tolerance) and positive definite (Cholesky), n <= 12, row-major. */
-static int tr_spd(const casadi_real* a, int n) {
-  casadi_real L[TR_NE * TR_NE], scale = TR_C(0.0);
+/* Row-major n x n -> column-major in place: a no-op for an exactly symmetric a. */
+static void tr_transpose_square(casadi_real* a, int n) {
+  int i, j;
+  for (i = 0; i < n; ++i)
+    for (j = 0; j < i; ++j) {
+      const casadi_real x = a[i * n + j];
+      a[i * n + j] = a[j * n + i], a[j * n + i] = x;
+    }
+}
+
+/* Symmetric (to a relative tolerance) and positive definite (Cholesky into L, n x n), n <= 12,
+ * row-major. */
+static int tr_spd(const casadi_real* a, int n, casadi_real* L) {
+  casadi_real scale = TR_C(0.0);
   int i, j, k;
   for (i = 0; i < n * n; ++i) scale = TR_FMAX(scale, TR_FABS(a[i]));
   if (!(scale > TR_C(0.0))) return 0;
@@ -175,11 +185,11 @@ static void tr_lyapunov_diagonal(tr_controller* c, const tr_params* p, casadi_re
   }
 }
 
-/* max |A_ref^T P + P A_ref + Q_1| <= tol max|Q_1| (row-major P, Q_1). */
-static int tr_lyapunov_residual_ok(const tr_params* p, const casadi_real* P) {
-  casadi_real A[TR_NE * TR_NE], worst = TR_C(0.0), scale = TR_C(0.0);
+/* max |A_ref^T P + P A_ref + Q_1| <= tol max|Q_1| (row-major P, Q_1; A (12 x 12) is scratch). */
+static int tr_lyapunov_residual_ok(const tr_params* p, const casadi_real* P, casadi_real* A) {
+  casadi_real worst = TR_C(0.0), scale = TR_C(0.0);
   int i, j, k;
-  memset(A, 0, sizeof A);
+  memset(A, 0, TR_NE * TR_NE * sizeof *A);
   for (i = 0; i < 6; ++i) {
     A[i * 12 + 6 + i] = TR_C(1.0);
     for (j = 0; j < 6; ++j) A[(6 + i) * 12 + j] = -p->KP[i * 6 + j], A[(6 + i) * 12 + 6 + j] = -p->KD[i * 6 + j];
@@ -199,23 +209,26 @@ static int tr_lyapunov_residual_ok(const tr_params* p, const casadi_real* P) {
   }
 }
 
-static int tr_validate(tr_controller* c, const tr_params* p, casadi_real* P) {
+/* The rules of tr_controller_init on c->par, the parameters as given (row-major); computes c->par.P
+ * where it is all zero. Works in c->scratch.init, so that init's stack stays small. */
+static int tr_validate(tr_controller* c) {
+  tr_params* p = &c->par;
+  casadi_real* L = c->scratch.init.L;
   int i;
   const int out_of_range = tr_controller_check_ranges(p, 0, 0); /* also every non-finite entry */
   if (out_of_range) return out_of_range;
   /* the ranges of a matrix bound its diagonal; the rest must be finite and make it symmetric PD */
-  if (!tr_finite(p->I, 9) || !tr_spd(p->I, 3)) return TR_FIELD_I;
-  if (!tr_finite(p->KP, TR_NQ * TR_NQ) || !tr_spd(p->KP, TR_NQ)) return TR_FIELD_KP;
-  if (!tr_finite(p->KD, TR_NQ * TR_NQ) || !tr_spd(p->KD, TR_NQ)) return TR_FIELD_KD;
-  if (!tr_finite(p->Q1, TR_NE * TR_NE) || !tr_spd(p->Q1, TR_NE)) return TR_FIELD_Q1;
+  if (!tr_finite(p->I, 9) || !tr_spd(p->I, 3, L)) return TR_FIELD_I;
+  if (!tr_finite(p->KP, TR_NQ * TR_NQ) || !tr_spd(p->KP, TR_NQ, L)) return TR_FIELD_KP;
+  if (!tr_finite(p->KD, TR_NQ * TR_NQ) || !tr_spd(p->KD, TR_NQ, L)) return TR_FIELD_KD;
+  if (!tr_finite(p->Q1, TR_NE * TR_NE) || !tr_spd(p->Q1, TR_NE, L)) return TR_FIELD_Q1;
   if (!tr_finite(p->P, TR_NE * TR_NE)) return TR_FIELD_P;
-  memcpy(P, p->P, sizeof p->P);
-  if (tr_all_zero(P, TR_NE * TR_NE)) {
+  if (tr_all_zero(p->P, TR_NE * TR_NE)) {
     if (!(tr_is_diagonal(p->KP, 6) && tr_is_diagonal(p->KD, 6) && tr_is_diagonal(p->Q1, 12))) return TR_FIELD_P;
-    tr_lyapunov_diagonal(c, p, P);
+    tr_lyapunov_diagonal(c, p, p->P);
   }
-  if (!tr_spd(P, 12) || !tr_lyapunov_residual_ok(p, P)) return TR_FIELD_P;
-  if (!tr_finite(p->M, TR_NE * TR_NE) || !tr_spd(p->M, TR_NE)) return TR_FIELD_M;
+  if (!tr_spd(p->P, 12, L) || !tr_lyapunov_residual_ok(p, p->P, c->scratch.init.A)) return TR_FIELD_P;
+  if (!tr_finite(p->M, TR_NE * TR_NE) || !tr_spd(p->M, TR_NE, L)) return TR_FIELD_M;
   if (!(p->p == TR_FLOOR(p->p))) return TR_FIELD_p;
   /* mu_kappa counts a vertical demand at or below kappa as no thrust: hover must not be one */
   if (!(p->kappa < p->m * p->g)) return TR_FIELD_kappa;
@@ -269,31 +282,42 @@ static int tr_allocation_setup(tr_controller* c, const tr_params* p) {
   return 0;
 }
 
+/* c->par's matrices into the kernels' column-major order, in place (tr_controller.h). */
+static void tr_store_column_major(tr_controller* c) {
+  tr_params* p = &c->par;
+  casadi_real* buf = c->scratch.rk4.next;
+  memcpy(buf, p->theta_bar, sizeof p->theta_bar);
+  tr_transpose(buf, TR_NPHI, TR_NTHETA_COLS, p->theta_bar);
+  tr_transpose_square(p->I, 3);
+  tr_transpose_square(p->KP, TR_NQ);
+  tr_transpose_square(p->KD, TR_NQ);
+  tr_transpose_square(p->P, TR_NE);
+  tr_transpose_square(p->M, TR_NE);
+}
+
 int tr_controller_init(tr_controller* c, const tr_params* par) {
-  casadi_real P[TR_NE * TR_NE];
+  tr_params* p = &c->par;
   int bad, i;
   memset(c, 0, sizeof *c);
-  bad = tr_validate(c, par, P);
-  if (!bad) bad = tr_allocation_setup(c, par);
-  if (bad) return bad;
-  c->par = *par;
-  memcpy(c->par.P, P, sizeof P);
-  tr_transpose(par->theta0, TR_NPHI, TR_NTHETA_COLS, c->theta_hat);
-  tr_transpose(par->theta_bar, TR_NPHI, TR_NTHETA_COLS, c->theta_bar);
-  tr_transpose(P, 12, 12, c->P);
-  tr_transpose(par->M, 12, 12, c->M);
-  tr_transpose(par->KP, 6, 6, c->KP);
-  tr_transpose(par->KD, 6, 6, c->KD);
-  tr_transpose(par->I, 3, 3, c->I);
-  for (i = 0; i < TR_NPHI; ++i) c->inv_gamma[i] = TR_C(1.0) / par->gamma[i];
-  c->s_theta = tr_mrac_gain_weight(par->adapt == TR_ADAPT_BLOCKS, c->theta_hat, c->theta_bar, c->inv_gamma);
-  c->mrac_span = tr_mrac_gamma_uniform(par->gamma);
-  c->mrac_axis = tr_mrac_axis_coupled(c->P) && tr_mrac_axis_coupled(c->M);
-  for (i = 0; i < TR_NTHETA; ++i) c->theta_bar_max = TR_FMAX(c->theta_bar_max, TR_FABS(c->theta_bar[i]));
-  c->v_tran_prev[2] = par->m * par->g;
-  tr_hover_command(par, &c->last_good);
-  c->last_good.h = par->h_max - c->s_theta; /* at e = 0 */
+  *p = *par; /* validated (and P computed) in place */
+  bad = tr_validate(c);
+  if (!bad) bad = tr_allocation_setup(c, p);
+  if (bad) {
+    memset(c, 0, sizeof *c);
+    return bad;
+  }
+  tr_transpose(p->theta0, TR_NPHI, TR_NTHETA_COLS, c->theta_hat);
+  tr_store_column_major(c);
+  for (i = 0; i < TR_NPHI; ++i) c->inv_gamma[i] = TR_C(1.0) / p->gamma[i];
+  c->s_theta = tr_mrac_gain_weight(p->adapt == TR_ADAPT_BLOCKS, c->theta_hat, p->theta_bar, c->inv_gamma);
+  c->mrac_span = tr_mrac_gamma_uniform(p->gamma);
+  c->mrac_axis = tr_mrac_axis_coupled(p->P) && tr_mrac_axis_coupled(p->M);
+  for (i = 0; i < TR_NTHETA; ++i) c->theta_bar_max = TR_FMAX(c->theta_bar_max, TR_FABS(p->theta_bar[i]));
+  c->v_tran_prev[2] = p->m * p->g;
+  tr_hover_command(p, &c->last_good);
+  c->last_good.h = p->h_max - c->s_theta; /* at e = 0 */
   c->last_good.dtheta_norm = TR_SQRT(c->s_theta);
+  memset(&c->scratch, 0, sizeof c->scratch);
   return 0;
 }
 
@@ -406,9 +430,9 @@ static int32_t tr_advance_mrac(tr_controller* c, const casadi_real* phi, const t
     casadi_real s = s0;
     int ok = 1;
     for (k = 0; k < n && ok; ++k) {
-      casadi_real* to = (k % 2 == 0) ? c->theta_next : c->theta_cur;
-      const casadi_real h_min = tr_mrac_rk4_46(block, from, s, phi, c->theta_bar, p->gamma, c->inv_gamma, p->h_max,
-                                               iv, p->dt / (casadi_real)n, to, &s, &c->mrac_work);
+      casadi_real* to = c->scratch.rk4.next; /* substep k > 0 advances it in place */
+      const casadi_real h_min = tr_mrac_rk4_46(block, from, s, phi, p->theta_bar, p->gamma, c->inv_gamma, p->h_max,
+                                               iv, p->dt / (casadi_real)n, to, &s, &c->scratch.rk4.stages);
       ok = h_min > TR_C(0.0) && p->h_max - iv->eMe - s > TR_C(0.0) && tr_finite(to, TR_NTHETA);
       from = to;
     }
@@ -448,7 +472,7 @@ static int32_t tr_advance_mrac_span(tr_controller* c, const casadi_real* phi, co
     /* an end state that could overflow counts as non-finite, as in tr_advance_mrac; otherwise the
        rebuild cannot fail and writes theta_hat in place */
     if (!isfinite(TR_C(4.0) * tr_mrac_span_bound_46(&sp, c->theta_bar_max, iv->a, iv->b, delta))) continue;
-    tr_mrac_span_rebuild_46(block, c->theta_hat, c->theta_bar, phi, iv->a, iv->b, delta);
+    tr_mrac_span_rebuild_46(block, c->theta_hat, p->theta_bar, phi, iv->a, iv->b, delta);
     c->s_theta = s;
     return n > 1 ? TR_WARN_BARRIER_SUBSTEP : 0;
   }
@@ -461,20 +485,20 @@ static int32_t tr_advance_mrac_span(tr_controller* c, const casadi_real* phi, co
 static int32_t tr_advance_emod(tr_controller* c, const casadi_real* phi, const tr_mrac_invariants* iv) {
   const tr_params* p = &c->par;
   const int block = p->adapt == TR_ADAPT_BLOCKS;
-  casadi_real* next = c->theta_next;
+  casadi_real* next = c->scratch.rk4.next;
   casadi_real s, weight;
   if (c->mrac_span) {
     casadi_real delta[2] = {TR_C(0.0), TR_C(0.0)};
     tr_mrac_span_rk4_47(p->gamma[0], iv->c_emod, p->dt, delta);
-    s = tr_mrac_span_rebuild_47(block, c->theta_hat, c->theta_bar, phi, iv->a, delta, c->inv_gamma[0], next, &weight);
+    s = tr_mrac_span_rebuild_47(block, c->theta_hat, p->theta_bar, phi, iv->a, delta, c->inv_gamma[0], next, &weight);
     /* a non-finite entry makes both sums inf or NaN; only then is the entry check needed */
     if (!(isfinite(s) && isfinite(weight)) && !tr_finite(next, TR_NTHETA)) return TR_ERR_NUMERIC;
     if (!(weight <= TR_C(4.0) * p->h_max)) return TR_ERR_ADAPT_STEP;
   } else {
-    tr_mrac_rk4_47(block, c->theta_hat, phi, p->gamma, iv, p->dt, next, &c->mrac_work);
+    tr_mrac_rk4_47(block, c->theta_hat, phi, p->gamma, iv, p->dt, next, &c->scratch.rk4.stages);
     if (!tr_finite(next, TR_NTHETA)) return TR_ERR_NUMERIC;
     if (!tr_step_admissible(c, next)) return TR_ERR_ADAPT_STEP;
-    s = tr_mrac_gain_weight(block, next, c->theta_bar, c->inv_gamma);
+    s = tr_mrac_gain_weight(block, next, p->theta_bar, c->inv_gamma);
   }
   memcpy(c->theta_hat, next, sizeof c->theta_hat);
   c->s_theta = s;
@@ -531,16 +555,16 @@ int32_t tr_controller_step(tr_controller* c, casadi_real t, const tr_meas* meas,
   } else if (c->mrac_span) {
     /* the gain weight summed afresh with w: the span path's end weight comes from the Gram matrix,
        whose rounding must not accumulate from step to step (D-35) */
-    s0 = tr_mrac_adaptive_w_weight(p->adapt == TR_ADAPT_BLOCKS, c->theta_hat, c->theta_bar, phi,
+    s0 = tr_mrac_adaptive_w_weight(p->adapt == TR_ADAPT_BLOCKS, c->theta_hat, p->theta_bar, phi,
                                            c->inv_gamma[0], w);
   } else {
-    tr_mrac_adaptive_w_rows(p->adapt == TR_ADAPT_BLOCKS, c->theta_hat, c->theta_bar, phi, w); /* D-19: zero off the blocks */
+    tr_mrac_adaptive_w_rows(p->adapt == TR_ADAPT_BLOCKS, c->theta_hat, p->theta_bar, phi, w); /* D-19: zero off the blocks */
   }
   tr_propeller_state(c, meas, prop);
   {
     /* beta calls its parts: they take arg and res slots after its own 16 and 1 */
-    const casadi_real* arg[TR_BETA_SZ_ARG] = {meas->q, meas->qdot, q_ref, qd_ref, qdd_ref, w, c->theta_bar, p->r_C,
-                                              c->I, &p->m, &p->g, prop, p->J, c->KP, c->KD, &p->kappa};
+    const casadi_real* arg[TR_BETA_SZ_ARG] = {meas->q, meas->qdot, q_ref, qd_ref, qdd_ref, w, p->theta_bar, p->r_C,
+                                              p->I, &p->m, &p->g, prop, p->J, p->KP, p->KD, &p->kappa};
     casadi_real* res[TR_BETA_SZ_RES] = {v};
     TR_RUN(c, tr_beta, arg, res);
   }
@@ -561,7 +585,10 @@ int32_t tr_controller_step(tr_controller* c, casadi_real t, const tr_meas* meas,
     status |= TR_WARN_UNREALIZED;
 
   /* h, V, |dTheta| at the sample, then Theta_hat by one RK4 step */
-  (c->mrac_axis ? tr_mrac_step_invariants_axis : tr_mrac_step_invariants)(e, c->P, c->M, p->sigma, p->p, &iv);
+  if (c->mrac_axis) /* a direct call either way, so that the firmware's stack bound sees the callee */
+    tr_mrac_step_invariants_axis(e, p->P, p->M, p->sigma, p->p, &iv);
+  else
+    tr_mrac_step_invariants(e, p->P, p->M, p->sigma, p->p, &iv);
   {
     const casadi_real s = s0, h = p->h_max - iv.eMe - s;
     cmd->h = h;

@@ -29,17 +29,29 @@ extern "C" {
  * (TR_WARN_*, TR_ERR_*, TR_ERR_MASK) and the parameter codes TR_FIELD_<name>: generated from
  * derive/interface.py into tr_interface.h. */
 
-/* entries of the kernels' work space (TR_RUN checks each call against it): tr_beta's TR_BETA_SZ_W,
- * the largest (an MX kernel: its work holds a copy of every input, Theta_bar's 234 entries among them) */
-#define TR_WORK 476
+/* Entries of the kernels' work space: the largest tr_<name>_SZ_W (generated/tr_dims.h) of the kernels
+ * the controller calls (TR_RUN refuses at compile time a call to a kernel that needs more). */
+#define TR_MAX_(a, b) ((a) > (b) ? (a) : (b))
+#define TR_WORK                                                                                      \
+  TR_MAX_(TR_MAX_(TR_MAX_(TR_PHI_REF_SZ_W, TR_REGRESSOR_SZ_W), TR_MAX_(TR_BETA_SZ_W, TR_CONTROL_INPUT_SZ_W)), \
+          TR_MAX_(TR_MAX_(TR_ALLOCATE_INDEPENDENT_SZ_W, TR_ALLOCATE_EQUAL_SZ_W),                     \
+                  TR_MAX_(TR_ALLOCATION_MATRIX_SZ_W, TR_LYAPUNOV_P_SZ_W)))
 
-/* Caller-owned controller state. */
+/* Caller-owned controller state.
+ *
+ * par holds the parameters init accepted (P as computed where it was given all zero), each matrix
+ * once, in the order the kernels read it: theta_bar column-major (39 x 6, theta_bar[i + TR_NPHI j]);
+ * I, KP, KD, P, M transposed in place as well, which leaves them as given when they are exactly
+ * symmetric (init requires them symmetric to a relative 1e3 eps, and the kernels see exactly the
+ * column-major copies they used to get). theta0 and Q1 are read by init only.
+ *
+ * scratch: what the step needs for the length of one call only, the parts that are never live at once
+ * in one union: the kernels' work (a kernel call), the general path's RK4 stages and end state
+ * (tr_advance_mrac / tr_advance_emod), init's validation (a Cholesky factor, A_ref of (40); theta_bar's
+ * transpose goes through rk4.next). */
 typedef struct {
-  tr_params par;
+  tr_params par;                      /* matrices column-major, see above */
   casadi_real theta_hat[TR_NTHETA];   /* TR_NPHI x TR_NTHETA_COLS, COLUMN-major (as the kernels) */
-  casadi_real theta_bar[TR_NTHETA];   /* column-major copy of par.theta_bar */
-  casadi_real P[TR_NE * TR_NE], M[TR_NE * TR_NE]; /* column-major copies for the kernels */
-  casadi_real KP[TR_NQ * TR_NQ], KD[TR_NQ * TR_NQ], I[3 * 3];
   casadi_real inv_gamma[TR_NPHI];     /* 1 / gamma */
   casadi_real s_theta;                /* tr(dTheta^T Gamma^-1 dTheta) at theta_hat, kept with it */
   int32_t mrac_axis;                  /* 1: P and M couple each axis only with itself (tr_mrac_axis_coupled) */
@@ -56,9 +68,17 @@ typedef struct {
   casadi_real t_prev;
   tr_cmd last_good;
   int32_t steps;
-  casadi_real work[TR_WORK];          /* scratch of the generated kernels (TR_RUN: >= each SZ_W used) */
-  tr_mrac_work mrac_work;             /* scratch of the RK4 stages */
-  casadi_real theta_next[TR_NTHETA], theta_cur[TR_NTHETA]; /* scratch of the (sub)steps */
+  union {
+    casadi_real work[TR_WORK];        /* the generated kernels' (TR_RUN) */
+    struct {
+      tr_mrac_work stages;            /* dTheta at the (sub)step's start and the stage state */
+      casadi_real next[TR_NTHETA];    /* the end state, advanced in place over the substeps */
+    } rk4;
+    struct {
+      casadi_real L[TR_NE * TR_NE];   /* Cholesky factor (tr_spd) */
+      casadi_real A[TR_NE * TR_NE];   /* A_ref of (40) */
+    } init;
+  } scratch;
 } tr_controller;
 
 /* Init return codes: 0 ok, else the 1-based code TR_FIELD_<name> of an invalid field

@@ -106,14 +106,15 @@ void tr_mrac_step_invariants_axis(const casadi_real* e, const casadi_real* P, co
  * k = gamma_i (Phi_i eta_j - c d_ij) / (1 + V) at the stage's d, accumulated into x_next with
  * weight wdt; then the next stage's d = d0 + cdt k (or, at the last stage, d = x_next - Theta_bar)
  * and its gain weight s, which the function returns. Three specialized passes (the first forms
- * d0 from x0, the last finishes x_next) keep branches out of the inner loop. */
+ * d0 from x0, the last finishes x_next) keep branches out of the inner loop. Entry (i, j) of x0 and
+ * d_in is read before that of x_next and d_out is written, and no other entry is touched: x0 may be
+ * x_next and d_in may be d_out (hence no restrict on them), with the same operations in the same order. */
 #define TR_STAGE46_PASS(name, LOAD_D, NEXT_D)                                                                \
-  static casadi_real name(int block, const casadi_real* TR_RESTRICT x0, const casadi_real* TR_RESTRICT tb,     \
-                          casadi_real* TR_RESTRICT d0, const casadi_real* TR_RESTRICT d_in,                    \
+  static casadi_real name(int block, const casadi_real* x0, const casadi_real* TR_RESTRICT tb,                 \
+                          casadi_real* TR_RESTRICT d0, const casadi_real* d_in,                                \
                           const casadi_real* TR_RESTRICT gphi, const casadi_real* TR_RESTRICT gc,              \
                           const casadi_real* TR_RESTRICT inv_gamma, const casadi_real* TR_RESTRICT eta,        \
-                          casadi_real wdt, casadi_real cdt, casadi_real* TR_RESTRICT x_next,                   \
-                          casadi_real* TR_RESTRICT d_out) {                                                    \
+                          casadi_real wdt, casadi_real cdt, casadi_real* x_next, casadi_real* d_out) {         \
     casadi_real s = TR_C(0.0);                                                                                 \
     int i, j, lo, hi;                                                                                          \
     (void)x0, (void)tb, (void)d0, (void)d_in, (void)cdt, (void)d_out;                                          \
@@ -150,9 +151,11 @@ static void tr_mrac_stage_factors(const casadi_real* phi, const casadi_real* gam
   for (i = 0; i < NC; ++i) eta[i] = iv->a[i] + V * iv->b[i];
 }
 
+/* One RK4 stage of (47) at the stage state x; the next stage's state goes to stage, which may be x
+ * (entry (i, j) of x is read before that of stage is written; no restrict on either). */
 static void tr_mrac_stage47(int block, int last, const casadi_real* x0, const casadi_real* x, const casadi_real* phi,
                             const casadi_real* gamma, const tr_mrac_invariants* iv, casadi_real wdt, casadi_real cdt,
-                            casadi_real* TR_RESTRICT x_next, casadi_real* TR_RESTRICT stage) {
+                            casadi_real* TR_RESTRICT x_next, casadi_real* stage) {
   int i, j, lo, hi;
   for (j = 0; j < NC; ++j) {
     const casadi_real aj = iv->a[j];
@@ -173,23 +176,24 @@ casadi_real tr_mrac_rk4_46(int block, const casadi_real* theta_hat, casadi_real 
                            casadi_real h_max, const tr_mrac_invariants* iv, casadi_real dt, casadi_real* theta_next,
                            casadi_real* s_end, tr_mrac_work* wk) {
   casadi_real gphi[NR], gc[NR], eta[NC], s = s0, h, h_min = h_max - iv->eMe - s0;
-  memcpy(theta_next, theta_hat, NT * sizeof(casadi_real));
+  /* theta_hat is read only by the first pass, entry by entry before theta_next's is written */
+  if (theta_next != theta_hat) memcpy(theta_next, theta_hat, NT * sizeof(casadi_real));
 #define TR_FACTORS()                                   \
   h = h_max - iv->eMe - s;                             \
   h_min = TR_FMIN(h_min, h);                           \
   tr_mrac_stage_factors(phi, gamma, iv, (iv->ePe + s) / h, gphi, gc, eta)
   TR_FACTORS();
-  s = tr_mrac_pass_first(block, theta_hat, theta_bar, wk->d0, wk->d[1], gphi, gc, inv_gamma, eta,
-                         dt / TR_C(6.0), dt * TR_C(0.5), theta_next, wk->d[0]);
+  s = tr_mrac_pass_first(block, theta_hat, theta_bar, wk->d0, wk->d, gphi, gc, inv_gamma, eta,
+                         dt / TR_C(6.0), dt * TR_C(0.5), theta_next, wk->d);
   TR_FACTORS();
-  s = tr_mrac_pass_mid(block, theta_hat, theta_bar, wk->d0, wk->d[0], gphi, gc, inv_gamma, eta,
-                       dt / TR_C(3.0), dt * TR_C(0.5), theta_next, wk->d[1]);
+  s = tr_mrac_pass_mid(block, theta_hat, theta_bar, wk->d0, wk->d, gphi, gc, inv_gamma, eta,
+                       dt / TR_C(3.0), dt * TR_C(0.5), theta_next, wk->d);
   TR_FACTORS();
-  s = tr_mrac_pass_mid(block, theta_hat, theta_bar, wk->d0, wk->d[1], gphi, gc, inv_gamma, eta,
-                       dt / TR_C(3.0), dt, theta_next, wk->d[0]);
+  s = tr_mrac_pass_mid(block, theta_hat, theta_bar, wk->d0, wk->d, gphi, gc, inv_gamma, eta,
+                       dt / TR_C(3.0), dt, theta_next, wk->d);
   TR_FACTORS();
-  s = tr_mrac_pass_last(block, theta_hat, theta_bar, wk->d0, wk->d[0], gphi, gc, inv_gamma, eta,
-                        dt / TR_C(6.0), TR_C(0.0), theta_next, wk->d[1]);
+  s = tr_mrac_pass_last(block, theta_hat, theta_bar, wk->d0, wk->d, gphi, gc, inv_gamma, eta,
+                        dt / TR_C(6.0), TR_C(0.0), theta_next, wk->d);
 #undef TR_FACTORS
   *s_end = s;
   return h_min;
@@ -240,10 +244,9 @@ void tr_mrac_rk4_47(int block, const casadi_real* theta_hat, const casadi_real* 
   int st;
   memcpy(theta_next, theta_hat, NT * sizeof(casadi_real));
   for (st = 0; st < 4; ++st) {
-    casadi_real* out = wk->d[st % 2];
     tr_mrac_stage47(block, st == 3, theta_hat, x, phi, gamma, iv, dt * tr_rk4_w[st] / TR_C(6.0), dt * tr_rk4_c[st],
-                    theta_next, out);
-    x = out;
+                    theta_next, wk->d);
+    x = wk->d;
   }
 }
 

@@ -22,10 +22,12 @@ typedef struct {
   casadi_real c_emod;     /* sigma |e^T P B|     (47) */
 } tr_mrac_invariants;
 
-/* Caller-owned scratch of one step: dTheta at t0 and two stage states (3 x 234 reals). */
+/* Caller-owned scratch of one step: dTheta at t0 and the stage state (2 x 234 reals). Each pass of a
+ * stage reads an entry of the stage state before it writes that entry's next value, and touches no
+ * other entry, so one array holds both (the same operations in the same order as with two). */
 typedef struct {
   casadi_real d0[TR_NTHETA];
-  casadi_real d[2][TR_NTHETA];
+  casadi_real d[TR_NTHETA];
 } tr_mrac_work;
 
 /* e (12,), P, M (12 x 12, column-major): the invariants of the step. */
@@ -45,7 +47,8 @@ casadi_real tr_mrac_gain_weight(int block, const casadi_real* x, const casadi_re
                                 const casadi_real* inv_gamma);
 
 /* One RK4 step of (46) over dt; Theta column-major 39 x 6; s0 = tr_mrac_gain_weight at theta_hat,
- * inv_gamma = 1 / gamma. One pass over the adapted entries per stage. Returns the smallest h of
+ * inv_gamma = 1 / gamma; theta_next may be theta_hat (the step then advances it in place). One pass
+ * over the adapted entries per stage. Returns the smallest h of
  * the four stages and sets *s_end to the gain weight at theta_next.
  * block = 0 adapts all 39 x 6 entries; block = 1 only those the structure of Theta in (18) admits
  * (rows 0..TR_NPHI_TRAN - 1 of columns 0..2, rows TR_NPHI_TRAN..TR_NPHI - 1 of columns 3..5; decision D-19). */
@@ -68,7 +71,7 @@ void tr_mrac_adaptive_w_rows(int block, const casadi_real* theta_hat, const casa
 casadi_real tr_mrac_adaptive_w_weight(int block, const casadi_real* theta_hat, const casadi_real* theta_bar,
                                       const casadi_real* phi, casadi_real inv_gamma, casadi_real* w);
 
-/* One RK4 step of (47) over dt (block as for (46)). */
+/* One RK4 step of (47) over dt (block as for (46)); theta_next must not be theta_hat. */
 void tr_mrac_rk4_47(int block, const casadi_real* theta_hat, const casadi_real* phi, const casadi_real* gamma,
                     const tr_mrac_invariants* iv, casadi_real dt, casadi_real* theta_next, tr_mrac_work* wk);
 

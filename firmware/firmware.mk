@@ -86,9 +86,12 @@ FW_CFLAGS := $(FW_ARCH) -DTR_REAL_FLOAT $(FW_OPT) -ffunction-sections -fdata-sec
 FW_CPPFLAGS := -Igenerated -Icpp -Ifirmware -I$(FW_DIR) -MMD -MP
 # newlib-nano (smaller reent struct); no crt0 (startup.S is the entry); no libnosys,
 # no `end` symbol: anything that needs _sbrk (malloc, printf) fails to link
-# the main stack the linker reserves (bytes): the measured high-water mark (~3 KB, the
-# report's "stack used under QEMU") with a margin; tests/test_firmware.py keeps 1 KB free
-FW_STACK ?= 4096
+# the main stack the linker reserves (bytes): 3 KiB. The report's static bound, the deepest call
+# chain from main through the .su/.ci files (every call direct: the bound is complete), is 2,344 B
+# (main 616 -> tr_controller_step 768 -> tr_allocate_bounded 184 -> tr_bvls 760 -> sqrtf 16);
+# the high-water mark painted and measured under QEMU 1,712 B. tests/test_firmware.py keeps
+# 512 B above the static bound and 1 KiB above the measured mark.
+FW_STACK ?= 3072
 FW_LDFLAGS := $(FW_ARCH) -nostartfiles --specs=nano.specs -T firmware/mps2_an386.ld \
   -Wl,--defsym=STACK_SIZE=$(FW_STACK) -Wl,--gc-sections -Wl,-Map=$(FW_MAP) -Wl,--cref -Wl,--no-warn-rwx-segments
 FW_LIBS := -lm -lc -lgcc
@@ -125,7 +128,7 @@ $(FW_OBJ)/startup.o: firmware/startup.S
 	@mkdir -p $(@D)
 	$(FW_CC) $(FW_ARCH) -x assembler-with-cpp -c $< -o $@
 
-$(FW_ELF): $(FW_LIB_OBJS) $(FW_APP_OBJS) firmware/mps2_an386.ld
+$(FW_ELF): $(FW_LIB_OBJS) $(FW_APP_OBJS) firmware/mps2_an386.ld firmware/firmware.mk
 	$(FW_CC) $(FW_LDFLAGS) -o $@ $(FW_APP_OBJS) $(FW_LIB_OBJS) $(FW_LIBS)
 
 $(HOST_OBJ)/%.o: generated/%.c

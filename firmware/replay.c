@@ -18,7 +18,8 @@
  *
  * The same file is the Cortex-M4F image's main (float, semihost.c) and the
  * host's double reference (host_io.c); both print the same format.
- * No heap, no printf: the state lives in .bss, the line buffer on the stack.
+ * No heap, no printf: the state lives in .bss, the line buffer on the stack (one line at a time:
+ * main's frame is the bottom of the deepest stack chain).
  */
 #include <stdint.h>
 
@@ -29,11 +30,15 @@
 
 static tr_controller controller;
 
+/* The longest line: an S line, "S <k> <status>" and its 23 reals (the FIELDS line) of up to 17
+ * characters each (a space and 16 hex digits of a double on the host). */
+#define FW_LINE_SIZE (32 + 17 * (4 + 4 + 5 + 1 + 1 + 1 + 6 + 1))
+
 /* the calibration loop's iterations: 2 million instructions, 24 bits of ticks hold far more */
 #define FW_CALIB_LOOPS 1000000L
 
 int main(void) {
-  char line[16 + 8 + 17 * 40];
+  char line[FW_LINE_SIZE];
   char* p;
   int k, rc;
   long stack, calib;
@@ -71,15 +76,17 @@ int main(void) {
     p = fmt_reals(p, cmd.v, 6);
     p = fmt_reals(p, &cmd.phi_ref, 1);
     *p++ = '\n';
+    *p = '\0';
+    fw_write(line);
     if (t0 >= 0) {
-      p = fmt_str(p, "C ");
+      p = fmt_str(line, "C ");
       p = fmt_dec(p, k);
       *p++ = ' ';
       p = fmt_dec(p, (t1 - t0) & FW_CLOCK_MASK);
       *p++ = '\n';
+      *p = '\0';
+      fw_write(line);
     }
-    *p = '\0';
-    fw_write(line);
   }
 
   p = fmt_str(line, "END\n");

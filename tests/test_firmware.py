@@ -186,6 +186,28 @@ def test_stack_fits_the_reservation(replays, built):
     assert fw.stack is not None and 0 < fw.stack < reserved - 1024, (fw.stack, reserved)
 
 
+def test_the_static_stack_bound_is_complete_and_reserved(built):
+    """The deepest call chain from main (the .su frames along the .ci call graph) has no indirect call,
+    recursion or dynamic frame, so it bounds every path the replay could take (the bounded allocation's
+    tr_bvls among them, which the recorded flight does not run); the reservation covers it with 512 B."""
+    total, chain, notes = report.deepest_chain()
+    assert not notes, notes
+    assert [name for name, _, _ in chain[:2]] == ["main", "tr_controller_step"], chain
+    assert total + 512 <= report.memory(built)["stack_reserved"], (total, chain)
+
+
+#: The controller's state (the firmware's static tr_controller, in .bss), bytes: 8,548 in float with the
+#: parameters kept once, the step's scratch a union; a guard at the next KiB against growth.
+CONTROLLER_STATE_GUARD = 9 * 1024
+
+
+def test_the_controller_state_is_kept_once(built):
+    """tr_controller holds the parameters (4.2 KB in float) once and its scratch as one union: no
+    column-major copies of P, M, KP, KD, I, theta_bar, no separate RK4 stage states beside the work."""
+    size = report.symbol_sizes(built)[report.STATE_SYMBOL]
+    assert size <= CONTROLLER_STATE_GUARD, size
+
+
 # ---------------------------------------------------------------------------
 # 4. size
 
@@ -234,8 +256,6 @@ def test_image_flash_within_budget(built):
     assert mem["flash_without_replay"] <= report.IMAGE_FLASH_BUDGET, mem
 
 
-@pytest.mark.xfail(strict=True, reason="tr_controller is 14.7 KB of .bss in float (the parameters 4.2 KB, "
-                   "their column-major copies, the RK4 scratch of (46) 4.7 KB, the kernels' work 1.9 KB)")
 def test_ram_and_stack_within_budget(built):
     """.data + .bss and the whole stack the linker reserves (not only the part used)."""
     mem = report.memory(built)

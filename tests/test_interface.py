@@ -156,16 +156,30 @@ def test_every_kernel_call_of_the_step_checks_its_work_size():
         assert all(f"TR_RUN(c, tr_{name}, arg, res)" in line for line in calls), (name, calls)
 
 
+def _work_terms() -> set:
+    """The kernels whose TR_<K>_SZ_W the definition of TR_WORK takes the maximum of."""
+    header = (CPP / "tr_controller.h").read_text()
+    definition = re.search(r"#define TR_WORK\b((?:.*\\\n)*.*)", header).group(1)
+    return {k.lower() for k in re.findall(r"\bTR_(\w+)_SZ_W\b", definition)}
+
+
+def test_the_work_space_is_the_largest_need_of_the_kernels_the_step_calls():
+    """TR_WORK is the maximum of the SZ_W of exactly the kernels tr_controller.c calls, not a number."""
+    source = (CPP / "tr_controller.c").read_text()
+    used = {m for m in re.findall(r"\btr_(\w+)\b", source) if m in _kernel_names()}
+    assert _work_terms() == used, (sorted(_work_terms()), sorted(used))
+    assert not re.search(r"#define TR_WORK \d", (CPP / "tr_controller.h").read_text())
+
+
 def test_a_work_space_too_small_for_one_kernel_does_not_compile(tmp_path):
-    """With TR_WORK below tr_beta's SZ_W the controller is refused by the compiler."""
-    beta_w = int(re.search(r"#define TR_BETA_SZ_W (\d+)", (GEN / "tr_dims.h").read_text()).group(1))
+    """With tr_beta's SZ_W left out of TR_WORK the controller is refused by the compiler."""
     for name in ("tr_controller.c", "tr_controller.h"):   # the copy's header is the one the copy includes
         shutil.copy(CPP / name, tmp_path / name)
     cmd = ["gcc", "-std=c99", "-Wall", "-Wextra", "-Wpedantic", "-Werror", "-fsyntax-only", "-I", str(GEN),
            "-I", str(CPP), str(tmp_path / "tr_controller.c")]
     subprocess.run(cmd, check=True, capture_output=True, text=True)
-    work = re.search(r"#define TR_WORK \d+", (CPP / "tr_controller.h").read_text()).group(0)
-    _edit(tmp_path / "tr_controller.h", work, f"#define TR_WORK {beta_w - 1}")
+    assert "beta" in _work_terms()
+    _edit(tmp_path / "tr_controller.h", "TR_BETA_SZ_W", "0")
     bad = subprocess.run(cmd, capture_output=True, text=True)
     assert bad.returncode != 0 and "negative" in bad.stderr and "tr_beta" in bad.stderr, bad.stderr[-2000:]
 

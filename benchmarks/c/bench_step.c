@@ -370,9 +370,9 @@ static void build_inputs(int n, const tr_controller* c_end) {
     }
     bench_w(c_end, x->phi, x->w);
     {
-      const double* arg[16] = {m->q,      m->qdot, x->q_ref, x->qd_ref, x->qdd_ref, x->w,     g_init.theta_bar,
-                               p->r_C,    g_init.I, &p->m,   &p->g,     x->prop,    p->J,     g_init.KP,
-                               g_init.KD, &p->kappa};
+      const double* arg[16] = {m->q,      m->qdot, x->q_ref, x->qd_ref, x->qdd_ref, x->w,     g_init.par.theta_bar,
+                               p->r_C,    g_init.par.I, &p->m,   &p->g,     x->prop,    p->J,     g_init.par.KP,
+                               g_init.par.KD, &p->kappa};
       double* res[1] = {x->v};
       tr_beta(arg, res, iw, wk, 0);
     }
@@ -429,8 +429,8 @@ static double time_part(int part, int n, const tr_controller* c_end) {
       case P_BETA: {
         double out[6];
         const double* arg[BENCH_BETA_SZ_ARG] = {m->q,      m->qdot, x->q_ref, x->qd_ref, x->qdd_ref, x->w,
-                                                g_init.theta_bar, p->r_C, g_init.I, &p->m, &p->g, x->prop,
-                                                p->J,      g_init.KP, g_init.KD, &p->kappa};
+                                                g_init.par.theta_bar, p->r_C, g_init.par.I, &p->m, &p->g, x->prop,
+                                                p->J,      g_init.par.KP, g_init.par.KD, &p->kappa};
         double* res[BENCH_BETA_SZ_RES] = {out};
         tr_beta(arg, res, iw, wk, 0);
         acc += out[5];
@@ -463,16 +463,16 @@ static double time_part(int part, int n, const tr_controller* c_end) {
       } break;
       case P_INVARIANTS: {
         tr_mrac_invariants iv;
-        tr_mrac_step_invariants(x->e, g_init.P, g_init.M, p->sigma, p->p, &iv);
+        tr_mrac_step_invariants(x->e, g_init.par.P, g_init.par.M, p->sigma, p->p, &iv);
         acc += iv.ePe + iv.c;
       } break;
       case P_RK4_46: {
         tr_mrac_invariants iv;
         tr_mrac_work wkm;
         double next[TR_NTHETA], s_end;
-        tr_mrac_step_invariants(x->e, g_init.P, g_init.M, p->sigma, p->p, &iv);
+        tr_mrac_step_invariants(x->e, g_init.par.P, g_init.par.M, p->sigma, p->p, &iv);
         /* from the gain weight kept with Theta_hat (s_theta), as tr_controller_step calls it */
-        acc += BENCH_RK4_46(c_end->theta_hat, c_end->s_theta, x->phi, c_end->theta_bar, p->gamma, c_end->inv_gamma,
+        acc += BENCH_RK4_46(c_end->theta_hat, c_end->s_theta, x->phi, c_end->par.theta_bar, p->gamma, c_end->inv_gamma,
                             p->h_max, &iv, p->dt, next, &s_end, &wkm);
         acc += next[233];
       } break;
@@ -480,11 +480,11 @@ static double time_part(int part, int n, const tr_controller* c_end) {
         double s = 0.0;
         int i;
         for (i = 0; i < TR_NTHETA; ++i) { /* h, V at the sample */
-          const double d = c_end->theta_hat[i] - c_end->theta_bar[i];
+          const double d = c_end->theta_hat[i] - c_end->par.theta_bar[i];
           s += d * d / p->gamma[i % 39];
         }
         for (i = 0; i < TR_NTHETA; ++i) { /* the end-state check of tr_advance_mrac */
-          const double d = g_theta_alt[i] - c_end->theta_bar[i];
+          const double d = g_theta_alt[i] - c_end->par.theta_bar[i];
           s += d * d / p->gamma[i % 39];
         }
         acc += s + x->e[k % 12];
