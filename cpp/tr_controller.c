@@ -9,6 +9,7 @@
  */
 #include "tr_controller.h"
 
+#include <stddef.h>
 #include <string.h>
 
 #include "tr_allocation.h"
@@ -31,15 +32,20 @@
     (void)f(arg, res, tr_iw_, (c)->scratch.work, 0);                                                   \
   } while (0)
 
-#define TR_NAME_(name) #name,
-static const char tr_fields[][TR_FIELD_NAME_SIZE] = {TR_PARAMS_FIELDS(TR_NAME_)}; /* pure read-only data */
+/* The field names in code order, each ended by its NUL ("Lx\0Ly\0..."): pure read-only data, packed
+ * (a table of TR_FIELD_NAME_SIZE rows would be twice the flash). */
+#define TR_NAME_(name) #name "\0"
+static const char tr_field_names[] = TR_PARAMS_FIELDS(TR_NAME_);
 #undef TR_NAME_
 
 const char* tr_controller_field_name(int code) {
-  return (code >= 1 && code <= (int)(sizeof tr_fields / sizeof tr_fields[0])) ? tr_fields[code - 1] : "";
+  const char* s = tr_field_names;
+  if (code < 1 || code > TR_PARAMS_NFIELDS) return "";
+  while (--code) s += strlen(s) + 1;
+  return s;
 }
 
-/* Physical ranges, in tr_fields order (decision D-28): the one definition every caller meets
+/* Physical ranges, in field order (decision D-28): the one definition every caller meets
  * (tr_controller_init, the Python binding, runtime/params.py through it, the firmware). They are
  * wide: any multirotor from a 1 g micro air vehicle to a 100 kg lifter fits; what they keep out
  * are values no airframe has, at which a step cannot give a finite command. */
@@ -53,8 +59,8 @@ static const tr_bounds tr_ranges[] = {TR_PARAMS_RANGES(TR_BOUNDS_)};
 #define TR_TEXTS_(name, unit, why, rule) {unit, why, rule},
 static const char tr_range_texts[][3][TR_FIELD_TEXT_SIZE] = {TR_PARAMS_TEXTS(TR_TEXTS_)}; /* unit, why, rule */
 #undef TR_TEXTS_
-typedef char tr_ranges_match_fields_[(sizeof tr_ranges / sizeof tr_ranges[0] == sizeof tr_fields / sizeof tr_fields[0] &&
-                                      sizeof tr_range_texts / sizeof tr_range_texts[0] == sizeof tr_fields / sizeof tr_fields[0])
+typedef char tr_ranges_match_fields_[(sizeof tr_ranges / sizeof tr_ranges[0] == TR_PARAMS_NFIELDS &&
+                                      sizeof tr_range_texts / sizeof tr_range_texts[0] == TR_PARAMS_NFIELDS)
                                          ? 1
                                          : -1];
 
@@ -70,19 +76,25 @@ tr_param_range tr_controller_field_range(int code) {
   return r;
 }
 
-/* The values of field code: pointer, number of entries, matrix dimension (0 for a scalar or vector). */
+/* Where each real field lies in tr_params, its number of entries and its matrix dimension (0 for a
+ * scalar or vector), in field order (the enum fields: all zero): a table, not a switch, for flash. */
+typedef struct {
+  uint16_t offset;
+  uint8_t n, dim;
+} tr_field_shape;
+#define TR_SHAPE_(name, rows, cols, opt)                                                  \
+  [TR_FIELD_##name - 1] = {(uint16_t)offsetof(tr_params, name), (uint8_t)((rows ? rows : 1) * (cols ? cols : 1)), \
+                           (uint8_t)(rows == cols ? cols : 0)},
+static const tr_field_shape tr_field_shapes[TR_PARAMS_NFIELDS] = {TR_PARAMS_REAL_FIELDS(TR_SHAPE_)};
+#undef TR_SHAPE_
+typedef char tr_field_shapes_fit_[(sizeof(tr_params) <= 65535 && TR_NTHETA <= 255) ? 1 : -1];
+
+/* The values of field code: pointer (0 for a field that is not real), number of entries, matrix
+ * dimension. */
 static const casadi_real* tr_field_values(const tr_params* p, int code, int* n, int* dim) {
-  *dim = 0;
-  *n = 1;
-  switch (code) {
-#define TR_VALUES_(name, rows, cols, opt)                        \
-  case TR_FIELD_##name:                                          \
-    *n = (rows ? rows : 1) * (cols ? cols : 1), *dim = rows == cols ? cols : 0; \
-    return (const casadi_real*)&p->name;
-    TR_PARAMS_REAL_FIELDS(TR_VALUES_)
-#undef TR_VALUES_
-    default: *n = 0; return 0;
-  }
+  const tr_field_shape* f = &tr_field_shapes[code - 1];
+  *n = f->n, *dim = f->dim;
+  return f->n ? (const casadi_real*)((const char*)p + f->offset) : 0;
 }
 
 /* lo <= x <= hi, strict where open; NaN fails. Compared in casadi_real, so that float(pi/2)

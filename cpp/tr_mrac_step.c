@@ -58,15 +58,20 @@ casadi_real tr_mrac_gain_weight(int block, const casadi_real* x, const casadi_re
 /* derive.mrac.step_invariants (46) and emod_invariants (47) as loops: ePe, eMe, a = (P e)[6:12],
  * b = (M e)[6:12], c = sigma |a|^p, c_emod = sigma |a|; tests/test_mrac_invariants.py checks
  * the steps built on them against the derivation evaluated numerically. */
-void tr_mrac_step_invariants(const casadi_real* e, const casadi_real* P, const casadi_real* M, casadi_real sigma,
-                             casadi_real p, tr_mrac_invariants* out) {
+/* c = sigma |a|^p and c_emod = sigma |a| from out->a (both invariants functions end with it). */
+static void tr_mrac_leakage(casadi_real sigma, casadi_real p, tr_mrac_invariants* out) {
   casadi_real n2 = TR_C(0.0);
   int j;
-  out->ePe = tr_mrac_quadratic(P, e, out->a);
-  out->eMe = tr_mrac_quadratic(M, e, out->b);
   for (j = 0; j < NC; ++j) n2 += out->a[j] * out->a[j];
   out->c = sigma * TR_POW(TR_SQRT(n2), p);
   out->c_emod = sigma * TR_SQRT(n2);
+}
+
+void tr_mrac_step_invariants(const casadi_real* e, const casadi_real* P, const casadi_real* M, casadi_real sigma,
+                             casadi_real p, tr_mrac_invariants* out) {
+  out->ePe = tr_mrac_quadratic(P, e, out->a);
+  out->eMe = tr_mrac_quadratic(M, e, out->b);
+  tr_mrac_leakage(sigma, p, out);
 }
 
 int tr_mrac_axis_coupled(const casadi_real* X) {
@@ -93,13 +98,9 @@ static casadi_real tr_mrac_quadratic_axis(const casadi_real* X, const casadi_rea
 
 void tr_mrac_step_invariants_axis(const casadi_real* e, const casadi_real* P, const casadi_real* M, casadi_real sigma,
                                   casadi_real p, tr_mrac_invariants* out) {
-  casadi_real n2 = TR_C(0.0);
-  int j;
   out->ePe = tr_mrac_quadratic_axis(P, e, out->a);
   out->eMe = tr_mrac_quadratic_axis(M, e, out->b);
-  for (j = 0; j < NC; ++j) n2 += out->a[j] * out->a[j];
-  out->c = sigma * TR_POW(TR_SQRT(n2), p);
-  out->c_emod = sigma * TR_SQRT(n2);
+  tr_mrac_leakage(sigma, p, out);
 }
 
 /* One RK4 stage of (46) in one pass over the adapted entries, in dTheta = Theta - Theta_bar:
