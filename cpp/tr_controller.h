@@ -10,7 +10,7 @@
  * struct. Every exported symbol starts with tr_. casadi_real is double by
  * default, float with TR_REAL_FLOAT (tr_real.h). Units SI, angles rad, frames
  * as in docs/conventions.md; matrices row-major here (the C API), column-major
- * only inside the generated kernels.
+ * inside the generated kernels and in the state init keeps (tr_controller.par).
  */
 #ifndef TR_CONTROLLER_H
 #define TR_CONTROLLER_H
