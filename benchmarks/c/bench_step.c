@@ -324,14 +324,14 @@ static double g_theta_alt[TR_NTHETA];
 #ifdef BENCH_MRAC_ADAPTIVE_W
 #define BENCH_W_NAME "tr_mrac_adaptive_w"
 static void bench_w(const tr_controller* c, const double* phi, double* w) {
-  tr_mrac_adaptive_w(c->theta_hat, c->theta_bar, phi, w);
+  tr_mrac_adaptive_w(c->theta_hat, c->par.theta_bar, phi, w);
 }
 #else
 #define BENCH_W_NAME "tr_adaptive_w"
 static void bench_w(const tr_controller* c, const double* phi, double* w) {
   int iw[1];
   double wk[TR_ADAPTIVE_W_SZ_W + 1];
-  const double* arg[3] = {c->theta_hat, c->theta_bar, phi};
+  const double* arg[3] = {c->theta_hat, c->par.theta_bar, phi};
   double* res[1] = {w};
   tr_adaptive_w(arg, res, iw, wk, 0);
 }
