@@ -221,10 +221,10 @@ def test_flash_under_64_kb(built):
     assert mem["flash_without_replay"] + mem["replay"] < 64 * 1024, mem
 
 
-#: What the image may not grow beyond (bytes): the sizes measured when the span path of (46) (decision
-#: D-35) joined beta from its parts, 23,830 and 33,876 B, rounded up to the next KiB. A guard against
-#: growth until the budgets of report (the issue's targets, 20 and 30 KiB) are met.
-CONTROLLER_FLASH_GUARD, IMAGE_FLASH_GUARD = 24 * 1024, 34 * 1024
+#: What the image may not grow beyond (bytes): the sizes measured after the controller's state and
+#: tables were reworked, 22,544 and 32,840 B, rounded up to the next KiB. A guard against growth
+#: until the budgets of report (the issue's targets, 20 and 30 KiB) are met.
+CONTROLLER_FLASH_GUARD, IMAGE_FLASH_GUARD = 23 * 1024, 33 * 1024
 
 
 def _controller_objects():
@@ -244,13 +244,13 @@ def test_image_flash_within_its_guard(built):
     assert mem["flash_without_replay"] <= IMAGE_FLASH_GUARD, mem
 
 
-@pytest.mark.xfail(strict=True, reason="23,830 B: the span path of (46) (D-35) added 1.8 KB to tr_mrac_step.o "
-                   "and the controller keeps the general path beside it")
+@pytest.mark.xfail(strict=True, reason="22,544 B: tr_beta.o is 5,496 of it, tr_mrac_step.o 3,698 (the span path "
+                   "of (46), D-35, beside the general path), tr_lyapunov_p.o 1,176 (P computed at init)")
 def test_controller_flash_within_budget(built):
     assert sum(_controller_objects().values()) <= report.CONTROLLER_FLASH_BUDGET
 
 
-@pytest.mark.xfail(strict=True, reason="33,876 B, for the controller's reason")
+@pytest.mark.xfail(strict=True, reason="32,840 B, for the controller's reason")
 def test_image_flash_within_budget(built):
     mem = report.memory(built)
     assert mem["flash_without_replay"] <= report.IMAGE_FLASH_BUDGET, mem
