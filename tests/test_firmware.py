@@ -186,6 +186,28 @@ def test_stack_fits_the_reservation(replays, built):
     assert fw.stack is not None and 0 < fw.stack < reserved - 1024, (fw.stack, reserved)
 
 
+def test_the_static_stack_bound_is_complete_and_reserved(built):
+    """The deepest call chain from main (the .su frames along the .ci call graph) has no indirect call,
+    recursion or dynamic frame, so it bounds every path the replay could take (the bounded allocation's
+    tr_bvls among them, which the recorded flight does not run); the reservation covers it with 512 B."""
+    total, chain, notes = report.deepest_chain()
+    assert not notes, notes
+    assert [name for name, _, _ in chain[:2]] == ["main", "tr_controller_step"], chain
+    assert total + 512 <= report.memory(built)["stack_reserved"], (total, chain)
+
+
+#: The controller's state (the firmware's static tr_controller, in .bss), bytes: 8,548 in float with the
+#: parameters kept once, the step's scratch a union; a guard at the next KiB against growth.
+CONTROLLER_STATE_GUARD = 9 * 1024
+
+
+def test_the_controller_state_is_kept_once(built):
+    """tr_controller holds the parameters (4.2 KB in float) once and its scratch as one union: no
+    column-major copies of P, M, KP, KD, I, theta_bar, no separate RK4 stage states beside the work."""
+    size = report.symbol_sizes(built)[report.STATE_SYMBOL]
+    assert size <= CONTROLLER_STATE_GUARD, size
+
+
 # ---------------------------------------------------------------------------
 # 4. size
 
@@ -199,10 +221,10 @@ def test_flash_under_64_kb(built):
     assert mem["flash_without_replay"] + mem["replay"] < 64 * 1024, mem
 
 
-#: What the image may not grow beyond (bytes): the sizes measured when the span path of (46) (decision
-#: D-35) joined beta from its parts, 23,830 and 33,876 B, rounded up to the next KiB. A guard against
-#: growth until the budgets of report (the issue's targets, 20 and 30 KiB) are met.
-CONTROLLER_FLASH_GUARD, IMAGE_FLASH_GUARD = 24 * 1024, 34 * 1024
+#: What the image may not grow beyond (bytes): the sizes measured after the controller's state and
+#: tables were reworked, 22,544 and 32,840 B, rounded up to the next KiB. A guard against growth
+#: until the budgets of report (the issue's targets, 20 and 30 KiB) are met.
+CONTROLLER_FLASH_GUARD, IMAGE_FLASH_GUARD = 23 * 1024, 33 * 1024
 
 
 def _controller_objects():
@@ -222,20 +244,18 @@ def test_image_flash_within_its_guard(built):
     assert mem["flash_without_replay"] <= IMAGE_FLASH_GUARD, mem
 
 
-@pytest.mark.xfail(strict=True, reason="23,830 B: the span path of (46) (D-35) added 1.8 KB to tr_mrac_step.o "
-                   "and the controller keeps the general path beside it")
+@pytest.mark.xfail(strict=True, reason="22,544 B: tr_beta.o is 5,496 of it, tr_mrac_step.o 3,698 (the span path "
+                   "of (46), D-35, beside the general path), tr_lyapunov_p.o 1,176 (P computed at init)")
 def test_controller_flash_within_budget(built):
     assert sum(_controller_objects().values()) <= report.CONTROLLER_FLASH_BUDGET
 
 
-@pytest.mark.xfail(strict=True, reason="33,876 B, for the controller's reason")
+@pytest.mark.xfail(strict=True, reason="32,840 B, for the controller's reason")
 def test_image_flash_within_budget(built):
     mem = report.memory(built)
     assert mem["flash_without_replay"] <= report.IMAGE_FLASH_BUDGET, mem
 
 
-@pytest.mark.xfail(strict=True, reason="tr_controller is 14.7 KB of .bss in float (the parameters 4.2 KB, "
-                   "their column-major copies, the RK4 scratch of (46) 4.7 KB, the kernels' work 1.9 KB)")
 def test_ram_and_stack_within_budget(built):
     """.data + .bss and the whole stack the linker reserves (not only the part used)."""
     mem = report.memory(built)

@@ -49,16 +49,6 @@
 #include "tr_kernels.h"
 #include "tr_mrac_step.h"
 
-/* beta's argument and result arrays: an MX kernel of calls needs sz_arg / sz_res entries, more than
- * its 16 inputs and 1 output (its headers say how many; older sources have no such macros). */
-#ifdef TR_BETA_SZ_ARG
-#define BENCH_BETA_SZ_ARG TR_BETA_SZ_ARG
-#define BENCH_BETA_SZ_RES TR_BETA_SZ_RES
-#else
-#define BENCH_BETA_SZ_ARG 16
-#define BENCH_BETA_SZ_RES 1
-#endif
-
 #define BENCH_PI 3.14159265358979323846
 /* the propellers' spin signs, runtime/core/geometry.py's SPIN_SIGNS: step_bench.py defines them */
 #ifndef BENCH_SPIN_SIGNS
@@ -312,35 +302,21 @@ typedef struct {
 static bench_inputs* g_in;
 static double g_theta_alt[TR_NTHETA];
 
-/* beta (18) as tr_controller_step calls it: tr_beta_given of a_hat = Theta_bar^T Phi - w (D-36)
- * where generated/ has it, else tr_beta of w and Theta_bar. */
-#ifdef TR_BETA_GIVEN_SZ_ARG
+/* beta (18) as tr_controller_step calls it: tr_beta_given of a_hat = Theta_bar^T Phi - w (D-36) */
 #define BENCH_BETA_NAME "tr_beta_given"
 static void bench_beta(const bench_inputs* x, const tr_meas* m, double* out, double* wk) {
   const tr_params* p = &g_init.par;
   double a_hat[6];
   int iw[1], i, j;
   const double* arg[TR_BETA_GIVEN_SZ_ARG] = {m->q, m->qdot, x->q_ref, x->qd_ref, x->qdd_ref, a_hat, p->r_C,
-                                             g_init.I, &p->m, &p->g, x->prop, p->J, g_init.KP, g_init.KD, &p->kappa};
+                                             g_init.par.I, &p->m, &p->g, x->prop, p->J, g_init.par.KP, g_init.par.KD, &p->kappa};
   double* res[TR_BETA_GIVEN_SZ_RES] = {out};
   for (j = 0; j < 6; ++j) {
     a_hat[j] = -x->w[j];
-    for (i = 0; i < TR_NPHI; ++i) a_hat[j] += g_init.theta_bar[i + TR_NPHI * j] * x->phi[i];
+    for (i = 0; i < TR_NPHI; ++i) a_hat[j] += g_init.par.theta_bar[i + TR_NPHI * j] * x->phi[i];
   }
   tr_beta_given(arg, res, iw, wk, 0);
 }
-#else
-#define BENCH_BETA_NAME "tr_beta"
-static void bench_beta(const bench_inputs* x, const tr_meas* m, double* out, double* wk) {
-  const tr_params* p = &g_init.par;
-  int iw[1];
-  const double* arg[BENCH_BETA_SZ_ARG] = {m->q,      m->qdot, x->q_ref, x->qd_ref, x->qdd_ref, x->w,
-                                          g_init.theta_bar, p->r_C, g_init.I, &p->m, &p->g, x->prop,
-                                          p->J,      g_init.KP, g_init.KD, &p->kappa};
-  double* res[BENCH_BETA_SZ_RES] = {out};
-  tr_beta(arg, res, iw, wk, 0);
-}
-#endif
 
 /* tr_mrac_rk4_46 with its leading 'block' flag (D-19) when it has one: -DBENCH_RK4_BLOCK_ARG */
 #ifdef BENCH_RK4_BLOCK_ARG
@@ -354,14 +330,14 @@ static void bench_beta(const bench_inputs* x, const tr_meas* m, double* out, dou
 #ifdef BENCH_MRAC_ADAPTIVE_W
 #define BENCH_W_NAME "tr_mrac_adaptive_w"
 static void bench_w(const tr_controller* c, const double* phi, double* w) {
-  tr_mrac_adaptive_w(c->theta_hat, c->theta_bar, phi, w);
+  tr_mrac_adaptive_w(c->theta_hat, c->par.theta_bar, phi, w);
 }
 #else
 #define BENCH_W_NAME "tr_adaptive_w"
 static void bench_w(const tr_controller* c, const double* phi, double* w) {
   int iw[1];
   double wk[TR_ADAPTIVE_W_SZ_W + 1];
-  const double* arg[3] = {c->theta_hat, c->theta_bar, phi};
+  const double* arg[3] = {c->theta_hat, c->par.theta_bar, phi};
   double* res[1] = {w};
   tr_adaptive_w(arg, res, iw, wk, 0);
 }
@@ -483,16 +459,16 @@ static double time_part(int part, int n, const tr_controller* c_end) {
       } break;
       case P_INVARIANTS: {
         tr_mrac_invariants iv;
-        tr_mrac_step_invariants(x->e, g_init.P, g_init.M, p->sigma, p->p, &iv);
+        tr_mrac_step_invariants(x->e, g_init.par.P, g_init.par.M, p->sigma, p->p, &iv);
         acc += iv.ePe + iv.c;
       } break;
       case P_RK4_46: {
         tr_mrac_invariants iv;
         tr_mrac_work wkm;
         double next[TR_NTHETA], s_end;
-        tr_mrac_step_invariants(x->e, g_init.P, g_init.M, p->sigma, p->p, &iv);
+        tr_mrac_step_invariants(x->e, g_init.par.P, g_init.par.M, p->sigma, p->p, &iv);
         /* from the gain weight kept with Theta_hat (s_theta), as tr_controller_step calls it */
-        acc += BENCH_RK4_46(c_end->theta_hat, c_end->s_theta, x->phi, c_end->theta_bar, p->gamma, c_end->inv_gamma,
+        acc += BENCH_RK4_46(c_end->theta_hat, c_end->s_theta, x->phi, c_end->par.theta_bar, p->gamma, c_end->inv_gamma,
                             p->h_max, &iv, p->dt, next, &s_end, &wkm);
         acc += next[233];
       } break;
@@ -500,11 +476,11 @@ static double time_part(int part, int n, const tr_controller* c_end) {
         double s = 0.0;
         int i;
         for (i = 0; i < TR_NTHETA; ++i) { /* h, V at the sample */
-          const double d = c_end->theta_hat[i] - c_end->theta_bar[i];
+          const double d = c_end->theta_hat[i] - c_end->par.theta_bar[i];
           s += d * d / p->gamma[i % 39];
         }
         for (i = 0; i < TR_NTHETA; ++i) { /* the end-state check of tr_advance_mrac */
-          const double d = g_theta_alt[i] - c_end->theta_bar[i];
+          const double d = g_theta_alt[i] - c_end->par.theta_bar[i];
           s += d * d / p->gamma[i % 39];
         }
         acc += s + x->e[k % 12];
