@@ -33,7 +33,7 @@ extern "C" {
  * the controller calls (TR_RUN refuses at compile time a call to a kernel that needs more). */
 #define TR_MAX_(a, b) ((a) > (b) ? (a) : (b))
 #define TR_WORK                                                                                      \
-  TR_MAX_(TR_MAX_(TR_MAX_(TR_PHI_REF_SZ_W, TR_REGRESSOR_SZ_W), TR_MAX_(TR_BETA_GIVEN_SZ_W, TR_CONTROL_INPUT_SZ_W)), \
+  TR_MAX_(TR_MAX_(TR_MAX_(TR_PHI_REF_SZ_W, TR_REGRESSOR_SZ_W), TR_MAX_(TR_BETA_GIVEN_SZ_W, TR_CONTROL_INPUT_SZ_W)),  \
           TR_MAX_(TR_MAX_(TR_ALLOCATE_INDEPENDENT_SZ_W, TR_ALLOCATE_EQUAL_SZ_W),                     \
                   TR_MAX_(TR_ALLOCATION_MATRIX_SZ_W, TR_LYAPUNOV_P_SZ_W)))
 
