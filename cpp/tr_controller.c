@@ -565,7 +565,7 @@ int32_t tr_controller_step(tr_controller* c, casadi_real t, const tr_meas* meas,
   }
   /* w (36) and beta's a_hat = Theta_bar^T Phi - w in one pass over the adapted rows; no law: w = 0 */
   if (p->law == TR_LAW_NONE) {
-    tr_mrac_adaptive_w_rows(p->adapt == TR_ADAPT_BLOCKS, c->theta_bar, c->theta_bar, phi, w, a_hat);
+    tr_mrac_adaptive_w_rows(p->adapt == TR_ADAPT_BLOCKS, p->theta_bar, p->theta_bar, phi, w, a_hat);
   } else if (c->mrac_span) {
     /* the gain weight summed afresh with w: the span path's end weight comes from the Gram matrix,
        whose rounding must not accumulate from step to step (D-35) */
