@@ -16,8 +16,14 @@ of the file is kept).
     The recorded flight (.replay: replay_meas, replay_ref, replay_t,
     replay_params, a test fixture) is reported on its own, and the 64 KB
     target applies to the image without it.
+  * by component: the link map's input files. The controller's objects are linked with LTO
+    (firmware.mk: FW_LTO), so the map holds one ltrans object for all of them: its input
+    sections (a function or a table each) are given to the source file that defines them (the
+    ltrans stage's .su for functions, the definition in the sources for tables). Newlib's
+    archive members are not LTO'd and keep their names; the harness is compiled outside LTO.
   * deepest stack chain: the longest path from main through the call graph of
-    the .ci files, summing the frames of the .su data; functions compiled
+    the .ci files, summing the frames of the .su data (with LTO the controller's are those of
+    the link's ltrans stage, written next to the ELF); functions compiled
     elsewhere (newlib's libm and libc, libgcc) get their frame from the
     prologue in the disassembly (push/stmdb, vpush, sub sp) and their callees
     from its bl/b instructions. An indirect call or a dynamic frame would make
@@ -92,13 +98,17 @@ def memory(elf: Path = ELF) -> dict[str, int]:
             "stack_reserved": s.get(".stack", 0), "text": s.get(".text", 0), "rodata": s.get(".rodata", 0)}
 
 
-def map_contributions(map_path: Path = MAP) -> dict[str, dict[str, int]]:
-    """Bytes each input file (object or archive member) places in each allocated output section."""
+#: An object the link-time optimizer wrote (gcc's ltrans stage: /tmp/ccXXXXXX.ltrans0.ltrans.o in the map).
+LTRANS = re.compile(r"\.ltrans\d+\.ltrans\.o$")
+
+
+def map_entries(map_path: Path = MAP) -> list[tuple[str, str, str, int]]:
+    """(output section, input section, input file, bytes) of every allocated input section of the map."""
     text = map_path.read_text()
     start = text.index("Linker script and memory map")
     end = text.find("Cross Reference Table", start)
     body = text[start:end if end > 0 else None].splitlines()
-    contrib: dict[str, dict[str, int]] = defaultdict(lambda: defaultdict(int))
+    rows = []
     out_sec = None
     pending = None   # an input section name alone on its line; its address/size/file follow
     entry = re.compile(r"^\s+(0x[0-9a-f]+)\s+(0x[0-9a-f]+)\s+(\S.*)$")
@@ -114,7 +124,7 @@ def map_contributions(map_path: Path = MAP) -> dict[str, dict[str, int]]:
         m = re.match(r"^ (\*fill\*|\S+)\s+(0x[0-9a-f]+)\s+(0x[0-9a-f]+)(?:\s+(\S.*))?$", line)
         if m:
             name, size, where = m.group(1), int(m.group(3), 16), m.group(4) or ""
-            contrib[where if name != "*fill*" else "*fill*"][out_sec] += size
+            rows.append((out_sec, name, where if name != "*fill*" else "*fill*", size))
             pending = None
             continue
         m = re.match(r"^ (\S+)$", line)
@@ -123,15 +133,77 @@ def map_contributions(map_path: Path = MAP) -> dict[str, dict[str, int]]:
             continue
         m = entry.match(line)
         if m and pending is not None:
-            contrib[m.group(3).strip()][out_sec] += int(m.group(2), 16)
+            rows.append((out_sec, pending, m.group(3).strip(), int(m.group(2), 16)))
             pending = None
+    return rows
+
+
+def is_lto(map_path: Path = MAP) -> bool:
+    """Whether the image was linked with LTO (an ltrans object among the map's input files)."""
+    return any(LTRANS.search(where) for _, _, where, _ in map_entries(map_path))
+
+
+def map_contributions(map_path: Path = MAP) -> dict[str, dict[str, int]]:
+    """Bytes each input file (object or archive member) places in each allocated output section.
+
+    With LTO the controller's and the harness's code is one ltrans object: its input sections
+    (one a function or an object, -ffunction-sections -fdata-sections) are given to the source
+    file that defines them (ltrans_sources), as "<source>.o (LTO)"; libraries, the assembled
+    startup and the recorded flight (.replay) keep their own names."""
+    contrib: dict[str, dict[str, int]] = defaultdict(lambda: defaultdict(int))
+    sources = None
+    for out_sec, name, where, size in map_entries(map_path):
+        if LTRANS.search(where) and out_sec != ".replay":
+            if sources is None:
+                sources = ltrans_sources()
+            where = f"{Path(sources[section_symbol(name)]).stem}.o (LTO)"
+        contrib[where][out_sec] += size
     return {k: dict(v) for k, v in contrib.items()}
+
+
+def section_symbol(section: str) -> str:
+    """The function or object an input section of -ffunction-sections / -fdata-sections holds, without
+    the optimizer's clone suffixes: .text.tr_spd.constprop.0 -> tr_spd, .rodata.main.str1.1 (main's
+    string literals) -> main, .text.startup.main -> main."""
+    name = re.sub(r"^\.(text\.startup|text\.unlikely|text\.hot|text|rodata|data|bss)\.", "", section)
+    return name.split(".")[0]
+
+
+def ltrans_sources() -> dict[str, str]:
+    """name -> the source file (repository-relative) defining it, for everything of the ltrans object:
+    functions from the ltrans stage's -fstack-usage file (file:line:col:name), objects (tables, string
+    constants) by their definition in firmware/, cpp/ or generated/."""
+    out: dict[str, str] = {}
+    for su in aux_files(".su"):
+        for line in su.read_text().splitlines():
+            loc = line.split("\t")[0]
+            path, name = loc.split(":")[0], loc.rsplit(":", 1)[-1]
+            out.setdefault(name.split(".")[0], path)
+    return _DataSources(out)
+
+
+class _DataSources(dict):
+    """ltrans_sources' mapping; a name that is no function is looked up as a definition in the sources."""
+
+    def __missing__(self, name: str) -> str:
+        for d in ("firmware", "cpp", "generated"):
+            for f in sorted((ROOT / d).glob("*.[ch]")):
+                if re.search(rf"\b{re.escape(name)}\b(\s*\[[^]]*\])*\s*(=|REPLAY_SECTION)", f.read_text()):
+                    self[name] = f"{d}/{f.name}"
+                    return self[name]
+        return "?"
+
+
+#: The harness's objects (firmware/: the replay's main, semihosting, startup and vectors).
+HARNESS_OBJECTS = ("replay.o", "semihost.o", "startup.o", "replay_fmt.o", "fw_io.o", "replay_data.o")
 
 
 def component(where: str) -> str:
     """Which part of the image an input file belongs to."""
     if where == "*fill*":
         return "alignment padding"
+    if where.endswith(" (LTO)"):
+        where = where[:-len(" (LTO)")]
     name = Path(where.split("(")[0]).name
     if name in ("libm.a",):
         return "newlib libm (float)"
@@ -139,7 +211,7 @@ def component(where: str) -> str:
         return "newlib-nano libc (memcpy, memset, errno)"
     if name.startswith("libgcc"):
         return "libgcc"
-    if name in ("replay.o", "semihost.o", "startup.o"):
+    if name in HARNESS_OBJECTS:
         return "harness (replay main, semihosting, startup, vectors)"
     if name.startswith("tr_"):
         return "controller (tr_controller.c, generated kernels, tr_bvls.c)"
@@ -159,7 +231,7 @@ def flash_breakdown(contrib) -> tuple[dict[str, int], dict[str, int]]:
             c = component(where)
             comp[c] += rest
             if c.startswith("controller"):
-                objs[Path(where).name] += rest
+                objs[Path(where.removesuffix(" (LTO)")).name] += rest
     return dict(comp), dict(objs)
 
 
@@ -277,14 +349,28 @@ def linked_objects(map_path: Path = MAP) -> list[Path]:
     for line in map_path.read_text().splitlines():
         if line.startswith("LOAD ") and line.endswith(".o"):
             path = ROOT / line[5:].strip()
-            if path.parent == OBJ:
+            if path.parent == map_path.parent / "obj":
                 out.append(path)
     return out
 
 
-def aux_files(suffix: str) -> list[Path]:
-    """The .su or .ci file of every linked object that has one (startup.o, assembled, has none)."""
-    return [o.with_suffix(suffix) for o in linked_objects() if o.with_suffix(suffix).exists()]
+def is_lto_object(obj: Path) -> bool:
+    """Whether an object holds GIMPLE for the link-time optimizer (-flto) rather than code."""
+    return b".gnu.lto_" in obj.read_bytes()
+
+
+def aux_files(suffix: str, map_path: Path = MAP) -> list[Path]:
+    """The .su or .ci files of the compiled code: those of every linked object compiled to code
+    (startup.o, assembled, has none) and, with LTO, those of the link's ltrans stage (firmware.mk:
+    -dumpdir, next to the ELF) for the objects compiled to GIMPLE, whose own are none or stale."""
+    files = [o.with_suffix(suffix) for o in linked_objects(map_path)
+             if o.with_suffix(suffix).exists() and not is_lto_object(o)]
+    if is_lto(map_path):
+        ltrans = sorted(map_path.parent.glob(f"{map_path.stem}.ltrans*.ltrans{suffix}"))
+        if not ltrans:
+            raise SystemExit(f"{map_path}: linked with LTO but no {map_path.stem}.ltrans*{suffix} beside it")
+        files += ltrans
+    return files
 
 
 def call_graph():
@@ -469,17 +555,21 @@ def render() -> str:
     seconds, fw, host = replay_run()
     diffs = replay_io.compare(fw, host, replay_io.RTOL, replay_io.ATOL)
     status_same = sum(a == b for a, b in zip(fw.status, host.status))
-    n_ctrl = len(objs)
+    n_ctrl = len([o for o in linked_objects() if o.name.startswith("tr_")])
+    lto = is_lto()
 
     L = ["## Firmware: the controller on a Cortex-M4F (`make firmware`)", ""]
     L.append(f"Measured by `benchmarks/firmware_report.py` (`make firmware-report`) on "
              f"`build/firmware/tiltmrac_fw.elf`, the float build (`casadi_real` = float) of the whole "
              f"controller (`cpp/tr_controller.c` and the {n_ctrl - 2} generated kernels it calls, "
-             f"`cpp/tr_bvls.c`) with the replay harness of `firmware/`.")
+             f"`cpp/tr_bvls.c`) with the replay harness of `firmware/`."
+             + (" The controller's objects are linked with link-time optimization (`-flto`, one partition: "
+                "gcc optimizes them as one unit at the link, inlining across the kernels); the harness "
+                "(`replay.c`, `semihost.c`, `startup.S`) is compiled and linked outside it." if lto else ""))
     L.append("")
     L.append(f"Compiler: `{gcc}`; newlib-nano; emulator: `{qemu}`.")
     L.append("")
-    L.append("Compile (every object; here `tr_controller.c`) and link:")
+    L.append("Compile (every controller object; here `tr_controller.c`) and link:")
     L.append("")
     L.append("```sh")
     L.append(compile_line)
@@ -502,8 +592,9 @@ def render() -> str:
     L.append("")
     L += before_after()
     L.append("")
-    L.append("Deepest stack chain (frame bytes; `su`: -fstack-usage, `disasm`: prologue of a library "
-             "function): " + " → ".join(f"`{n}` {f}" + (" (disasm)" if s == "disasm" else "")
+    L.append("Deepest stack chain (frame bytes; `su`: -fstack-usage"
+             + (" of the objects and of the LTO link's ltrans stage" if lto else "")
+             + ", `disasm`: prologue of a library function): " + " → ".join(f"`{n}` {f}" + (" (disasm)" if s == "disasm" else "")
                                          for n, f, s in chain) + f" = {total} bytes.")
     if notes:
         L.append("Caveats of the static bound: " + "; ".join(notes) + ".")
@@ -516,7 +607,10 @@ def render() -> str:
     for c, b in sorted(comp.items(), key=lambda kv: -kv[1]):
         L.append(f"| {c} | {b} |")
     L.append("")
-    L.append("Controller objects: " + ", ".join(f"`{o}` {b}" for o, b in sorted(objs.items(), key=lambda kv: -kv[1]))
+    L.append(("Controller by source file (with LTO the link map knows one ltrans object: each of its "
+              "functions and tables is counted with the file defining it, code inlined into another "
+              "function with that function's file, so a kernel inlined whole has no entry): " if lto
+              else "Controller objects: ") + ", ".join(f"`{o}` {b}" for o, b in sorted(objs.items(), key=lambda kv: -kv[1]))
              + ".")
     L.append("")
     L.append(f"Symbol table: double-precision helpers or double libm calls: "

@@ -57,6 +57,9 @@ except ImportError as err:  # pragma: no cover - the venv has it
 
 ROOT = Path(__file__).resolve().parents[1]
 RATE = 150.0
+#: The input section of the recorded flight; firmware/mps2_an386.ld places it in the output section
+#: .replay by this name (the object's own name survives neither LTO nor -fdata-sections alike).
+SECTION = ".replay"
 
 # tr_law, tr_alloc of generated/tr_interface.h: each C enum value is its choice's index
 TR_LAW_MRAC = PARAM_CHOICES["law"].index("mrac")
@@ -201,7 +204,10 @@ def header(n: int, seed: int) -> str:
            "#ifndef REPLAY_DATA_H", "#define REPLAY_DATA_H", "", "#include <math.h>", "",
            '#include "tr_controller.h"', "", f"#define REPLAY_N {n}",
            f"#define REPLAY_SEED {seed}", "",
-           "static const tr_params replay_params = {"]
+           "/* the recorded flight in a section of its own (the image's linker script keeps it in .replay,",
+           "   apart from the controller's constants, by this name, with and without LTO) */",
+           f'#define REPLAY_SECTION __attribute__((section("{SECTION}")))', "",
+           "static const tr_params replay_params REPLAY_SECTION = {"]
     for key, val in par.items():
         if key in ("law", "alloc"):
             out.append(f"    .{key} = {int(val)},")
@@ -211,11 +217,11 @@ def header(n: int, seed: int) -> str:
             out.append(f"    .{key} = {arr(val)},")
     out.append("};")
     out.append("")
-    out.append("static const casadi_real replay_t[REPLAY_N] = {")
+    out.append("static const casadi_real replay_t[REPLAY_N] REPLAY_SECTION = {")
     out.extend(f"    {lit(x)}," for x in t)
     out.append("};")
     out.append("")
-    out.append("static const tr_meas replay_meas[REPLAY_N] = {")
+    out.append("static const tr_meas replay_meas[REPLAY_N] REPLAY_SECTION = {")
     for k in range(n):
         q = [("NAN" if nan_at[k, i] else lit(x)) for i, x in enumerate(meas["q"][k])]
         fields = [".q = {" + ", ".join(q) + "}"] + [f".{name} = {arr(meas[name][k])}"
@@ -223,7 +229,7 @@ def header(n: int, seed: int) -> str:
         out.append(f"    /* {k}: t = {t[k]:.6f} s */ {{" + ", ".join(fields) + "},")
     out.append("};")
     out.append("")
-    out.append("static const tr_ref replay_ref[REPLAY_N] = {")
+    out.append("static const tr_ref replay_ref[REPLAY_N] REPLAY_SECTION = {")
     for k in range(n):
         fields = [f".{name} = {arr(ref[name][k])}" for name in ("r", "r_dot", "r_ddot")]
         fields += [f".{name} = {lit(ref[name][k])}" for name in

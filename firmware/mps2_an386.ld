@@ -15,7 +15,10 @@
  *
  * The recorded sequence (replay_data.h: replay_meas, replay_ref, replay_t,
  * replay_params) is kept in its own output section .replay, so that its size
- * can be told apart from the controller's.
+ * can be told apart from the controller's. It is selected by its input section's
+ * name, .replay (firmware/make_replay.py: SECTION, a section attribute), not by
+ * the objects' names: with LTO the link's ltrans object names its sections as
+ * it pleases.
  */
 ENTRY(Reset_Handler)
 
@@ -47,12 +50,11 @@ SECTIONS
     . = ALIGN(4);
   } > FLASH
 
-  /* the recorded measurements, references, times and parameters (before .rodata:
-     an input section goes to the first statement that matches it) */
+  /* the recorded measurements, references, times and parameters */
   .replay :
   {
     . = ALIGN(4);
-    *(.rodata.replay_*)
+    *(.replay .replay.*)
     . = ALIGN(4);
   } > FLASH
 

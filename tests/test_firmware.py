@@ -189,10 +189,15 @@ def test_stack_fits_the_reservation(replays, built):
 def test_the_static_stack_bound_is_complete_and_reserved(built):
     """The deepest call chain from main (the .su frames along the .ci call graph) has no indirect call,
     recursion or dynamic frame, so it bounds every path the replay could take (the bounded allocation's
-    tr_bvls among them, which the recorded flight does not run); the reservation covers it with 512 B."""
+    tr_bvls among them, which the recorded flight does not run); the reservation covers it with 512 B.
+    With LTO the controller's .su/.ci files are the ltrans stage's (firmware.mk: -dumpdir)."""
     total, chain, notes = report.deepest_chain()
     assert not notes, notes
     assert [name for name, _, _ in chain[:2]] == ["main", "tr_controller_step"], chain
+    # the harness's and the controller's frames are the compiler's (-fstack-usage: with LTO those of
+    # the link's ltrans stage), never guessed from a prologue: that is for the libraries alone
+    guessed = [name for name, _, src in chain if src != "su" and (name == "main" or name.startswith("tr_"))]
+    assert not guessed, chain
     assert total + 512 <= report.memory(built)["stack_reserved"], (total, chain)
 
 
@@ -221,10 +226,10 @@ def test_flash_under_64_kb(built):
     assert mem["flash_without_replay"] + mem["replay"] < 64 * 1024, mem
 
 
-#: What the image may not grow beyond (bytes): the sizes measured after the controller's state and
-#: tables were reworked, 22,544 and 32,840 B, rounded up to the next KiB. A guard against growth
-#: until the budgets of report (the issue's targets, 20 and 30 KiB) are met.
-CONTROLLER_FLASH_GUARD, IMAGE_FLASH_GUARD = 23 * 1024, 33 * 1024
+#: What the image may not grow beyond (bytes): the sizes measured with the controller linked with LTO
+#: (firmware.mk: FW_LTO), 19,412 and 29,704 B, rounded up to the next KiB (which is the budget of
+#: report, the issue's targets of 20 and 30 KiB: the guards and the budgets coincide).
+CONTROLLER_FLASH_GUARD, IMAGE_FLASH_GUARD = 20 * 1024, 30 * 1024
 
 
 def _controller_objects():
@@ -234,7 +239,7 @@ def _controller_objects():
 
 
 def test_controller_flash_within_its_guard(built):
-    """The controller's objects (tr_controller.c, the generated kernels, tr_bvls.c) in flash."""
+    """The controller's code and constants (tr_controller.c, the generated kernels, tr_bvls.c) in flash."""
     objs = _controller_objects()
     assert sum(objs.values()) <= CONTROLLER_FLASH_GUARD, objs
 
@@ -244,16 +249,44 @@ def test_image_flash_within_its_guard(built):
     assert mem["flash_without_replay"] <= IMAGE_FLASH_GUARD, mem
 
 
-@pytest.mark.xfail(strict=True, reason="22,544 B: tr_beta.o is 5,496 of it, tr_mrac_step.o 3,698 (the span path "
-                   "of (46), D-35, beside the general path), tr_lyapunov_p.o 1,176 (P computed at init)")
 def test_controller_flash_within_budget(built):
     assert sum(_controller_objects().values()) <= report.CONTROLLER_FLASH_BUDGET
 
 
-@pytest.mark.xfail(strict=True, reason="32,840 B, for the controller's reason")
 def test_image_flash_within_budget(built):
     mem = report.memory(built)
     assert mem["flash_without_replay"] <= report.IMAGE_FLASH_BUDGET, mem
+
+
+def test_the_controller_is_linked_with_lto(built):
+    """The controller's objects are optimized as one unit at the link (one ltrans object), the
+    harness apart; the recorded flight stays in .replay."""
+    assert report.is_lto(MAP)
+    assert report.memory(built)["replay"] > 0
+    entries = report.map_entries(MAP)
+    ltrans = {where for _, _, where, _ in entries if report.LTRANS.search(where)}
+    assert len(ltrans) == 1, ltrans
+    loaded = [o.name for o in report.linked_objects(MAP)]
+    assert {"replay.o", "semihost.o", "startup.o"} <= set(loaded), loaded
+
+
+def test_the_ltrans_flash_is_all_controller(built):
+    """With LTO the map knows one ltrans object, not the controller's objects: every one of its input
+    sections (a function or a table) is given to the source defining it, and all of them are the
+    controller's (cpp/, generated/; the harness is compiled outside LTO). So the controller's flash
+    counted by its named functions and tables is the whole of the ltrans object's, the recorded
+    flight apart: the two ways of counting it agree."""
+    sources = report.ltrans_sources()
+    ltrans_flash = 0
+    for out_sec, name, where, size in report.map_entries(MAP):
+        if report.LTRANS.search(where) and out_sec in report.FLASH_SECTIONS and out_sec != ".replay":
+            ltrans_flash += size
+            src = sources[report.section_symbol(name)]
+            assert src.startswith(("cpp/", "generated/")), (name, src)
+    objs = _controller_objects()
+    assert ltrans_flash == sum(objs.values()), (ltrans_flash, objs)
+    comp, _ = report.flash_breakdown(report.map_contributions(MAP))
+    assert "other" not in comp, comp
 
 
 def test_ram_and_stack_within_budget(built):
