@@ -498,10 +498,13 @@ def before_after() -> list[str]:
     base_elf, base_map = BASE / "tiltmrac_fw.elf", BASE / "tiltmrac_fw.map"
     if not base_elf.exists():
         raise SystemExit(f"missing {base_elf}: run `make firmware-base` first")
+    if is_lto(base_map):
+        raise SystemExit(f"{base_map}: the before is built without LTO, as {BASE_REV} was (make firmware-base)")
     a, b = figures(base_elf, base_map), figures(ELF, MAP)
     us = lambda n: f"{n / TARGET_HZ * 1e6:.1f} µs"
     rows = [("controller flash (its objects, from the link map)", "controller", f"≤ {CONTROLLER_FLASH_BUDGET}"),
-            ("&nbsp;&nbsp;of which β (`tr_beta_given.o`, D-36; `tr_beta.o` before)", "beta", ""),
+            ("&nbsp;&nbsp;of which β (`tr_beta_given.o`, D-36; `tr_beta.o` before; with LTO what stays out of "
+             "line, the rest inlined into the step)", "beta", ""),
             ("image flash without the recorded flight", "image", f"≤ {IMAGE_FLASH_BUDGET}"),
             ("RAM (data + bss)", "ram", ""),
             ("stack reserved by the linker script", "stack_reserved", ""),

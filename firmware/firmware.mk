@@ -60,7 +60,7 @@ firmware-base: firmware
 	  git archive $(FW_BASE_REV) cpp generated | tar -x -C $(FW_BASE_SRC) && touch $(FW_BASE_SRC)/.rev-$(FW_BASE_REV); fi
 	@cp -pr firmware $(FW_BASE_SRC)/
 	@cp -p $(FW_DIR)/replay_data.h $(FW_BASE_SRC)/$(FW_DIR)/replay_data.h
-	+$(MAKE) --no-print-directory -C $(FW_BASE_SRC) -f firmware/firmware.mk FW_INNER=1 PY=$(abspath $(PY)) FW_STACK=16384 FW_OPT=-O2 fw-image
+	+$(MAKE) --no-print-directory -C $(FW_BASE_SRC) -f firmware/firmware.mk FW_INNER=1 PY=$(abspath $(PY)) FW_STACK=16384 FW_OPT=-O2 FW_LTO= fw-image
 
 ifdef FW_INNER
 # ---------------------------------------------------------------------------

@@ -83,7 +83,9 @@ def test_no_double_arithmetic_in_the_image(built):
 
 
 def test_no_double_arithmetic_in_the_controller_objects(built):
-    """Every linked object of generated/ and cpp/ compiled as float: nothing double is called."""
+    """Every linked object of generated/ and cpp/ compiled as float: nothing double is called. With
+    LTO the objects hold GIMPLE and list the functions it calls (double libm among them, were there
+    any), not the helpers code generation adds (__aeabi_d*): the image's symbols cover those."""
     objs = [o for o in report.linked_objects(MAP) if o.name.startswith("tr_")]
     assert any(o.name == "tr_controller.o" for o in objs), [o.name for o in objs]
     out = subprocess.run(["arm-none-eabi-nm", "-u", *map(str, objs)], capture_output=True, text=True,
