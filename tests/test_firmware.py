@@ -21,6 +21,7 @@
 from __future__ import annotations
 
 import re
+import shutil
 import subprocess
 import sys
 from pathlib import Path
@@ -296,6 +297,21 @@ def test_ram_and_stack_within_budget(built):
     mem = report.memory(built)
     assert mem["stack_reserved"] > 0
     assert mem["ram"] + mem["stack_reserved"] <= report.RAM_STACK_BUDGET, mem
+
+
+def test_the_image_follows_its_flags(built, tmp_path):
+    """Objects and image are remade when the flags change (FW_OPT, FW_LTO on the command line), not
+    only when a source does: a stale tree would report another build's sizes. Checked with make -q
+    in a copy of the built tree (mtimes kept), which is up to date as built and stale under -O2."""
+    q = ["make", "-q", "--no-print-directory", "-f", "firmware/firmware.mk", "FW_INNER=1", f"PY={sys.executable}"]
+    targets = [str(p.relative_to(ROOT)) for p in (ELF, FW / "obj" / "tr_controller.o")]
+    for i, flags in enumerate(([], ["FW_OPT=-O2"], ["FW_LTO="])):
+        tree = tmp_path / str(i)
+        for d in ("cpp", "generated", "firmware"):
+            shutil.copytree(ROOT / d, tree / d)
+        shutil.copytree(FW, tree / "build" / "firmware", ignore=shutil.ignore_patterns("host", "replay_host"))
+        for target in targets:
+            assert subprocess.run(q + flags + [target], cwd=tree).returncode == (1 if flags else 0), (flags, target)
 
 
 # ---------------------------------------------------------------------------
