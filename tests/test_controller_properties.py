@@ -233,9 +233,9 @@ def read_back(m, r):
 
 
 def all_finite(t, md, rd):
-    return (math.isfinite(t) and all(np.all(np.isfinite(md[f])) for f, _ in MEAS_FIELDS)
-            and all(np.all(np.isfinite(rd[f])) for f, _ in REF_ARRAYS)
-            and all(math.isfinite(rd[f]) for f in REF_SCALARS))
+    """Whether t and every component of md and rd are finite (one isfinite over all of them)."""
+    values = [md[f] for f, _ in MEAS_FIELDS] + [rd[f] for f, _ in REF_ARRAYS] + [[t] + [rd[f] for f in REF_SCALARS]]
+    return bool(np.isfinite(np.concatenate(values)).all())
 
 
 def f32(x):
@@ -472,30 +472,38 @@ WILD_REF = {
 }
 
 
-def value_kind(huge):
-    kinds = ["nonfinite", "moderate", "moderate", "float", "wild"]
-    if huge:
-        kinds += ["huge", "huge"]
-    return st.sampled_from(kinds)
+# The strategies are built once, at import: a strategy built inside a composite is built,
+# validated and labelled again at every draw, which took most of these tests' time. Each draw
+# below is the same choice from the same strategy as it was when they were built in place, so
+# the derandomized examples are the same ones.
+KINDS = {huge: st.sampled_from(["nonfinite", "moderate", "moderate", "float", "wild"] + ["huge", "huge"] * huge)
+         for huge in (False, True)}
+WILD_KEYS = st.sampled_from(sorted(WILD_REF, key=str))
+WILD_VALUES = {key: st.sampled_from(values) for key, values in WILD_REF.items()}
+SLOT = st.sampled_from(SLOTS)
+NONFINITE_VALUE = st.sampled_from(NONFINITE)
+MODERATE_VALUE = st.sampled_from(MODERATE)
+HUGE_VALUE = st.sampled_from(HUGE) | st.floats(allow_nan=False, allow_infinity=False)
+FLOAT_VALUE = {huge: st.floats(-1e30 if not huge else None, 1e30 if not huge else None,
+                               allow_nan=False, allow_infinity=False) for huge in (False, True)}
 
 
 @st.composite
 def corruption(draw, huge=True):
     """(slot, value or an attitude code) overriding one component of a sample."""
-    kind = draw(value_kind(huge))
+    kind = draw(KINDS[huge])
     if kind == "wild":
-        key = draw(st.sampled_from(sorted(WILD_REF, key=str)))
-        return ("ref",) + key, draw(st.sampled_from(WILD_REF[key]))
-    slot = draw(st.sampled_from(SLOTS))
+        key = draw(WILD_KEYS)
+        return ("ref",) + key, draw(WILD_VALUES[key])
+    slot = draw(SLOT)
     if kind == "nonfinite":
-        v = draw(st.sampled_from(NONFINITE))
+        v = draw(NONFINITE_VALUE)
     elif kind == "moderate":
-        v = draw(st.sampled_from(MODERATE))
+        v = draw(MODERATE_VALUE)
     elif kind == "huge":
-        v = draw(st.sampled_from(HUGE) | st.floats(allow_nan=False, allow_infinity=False))
+        v = draw(HUGE_VALUE)
     else:
-        v = draw(st.floats(-1e30 if not huge else None, 1e30 if not huge else None,
-                           allow_nan=False, allow_infinity=False))
+        v = draw(FLOAT_VALUE[huge])
     return slot, v
 
 
@@ -544,18 +552,23 @@ def apply(md, rd, overrides, theta_max):
 
 
 SCALES = [0.0, 1e-3, 0.03, 0.3, 1.0, 3.0]
+SEED = st.integers(0, 2**32 - 1)
+SCALE = st.sampled_from(SCALES)
+CORRUPTIONS = {huge: st.lists(corruption(huge), max_size=4) for huge in (False, True)}
+ONE_IN_5 = st.integers(0, 4)
+ATTITUDE_CODE = st.sampled_from(ATTITUDE)
 
 
 @st.composite
 def sample(draw, huge=True, corrupt=True):
     """(seed, scale, overrides): a plausible sample with 0 .. 4 corruptions."""
-    seed = draw(st.integers(0, 2**32 - 1))
-    scale = draw(st.sampled_from(SCALES))
+    seed = draw(SEED)
+    scale = draw(SCALE)
     over = []
     if corrupt:
-        over = draw(st.lists(corruption(huge), max_size=4))
-        if draw(st.integers(0, 4)) == 0:
-            over.append(("att", draw(st.sampled_from(ATTITUDE))))
+        over = draw(CORRUPTIONS[huge])
+        if draw(ONE_IN_5) == 0:
+            over.append(("att", draw(ATTITUDE_CODE)))
     return seed, scale, over
 
 
@@ -568,35 +581,53 @@ def next_time(t, code, dt):
             "inf": math.inf, "-inf": -math.inf, "ulp": math.nextafter(t, math.inf)}[code]
 
 
+LAW = st.sampled_from(["none", "mrac", "emod"])
+LAW_VARIED = st.sampled_from(["none", "mrac", "mrac", "emod"])
+ALLOC = st.sampled_from(["independent", "equal", "bounded", "locked"])
+GAMMAS = {"paper": np.full(39, 2.0), "small": np.full(39, 1e-3), "large": np.full(39, 1e5),
+          "huge": np.full(39, 1e9), "mixed": np.logspace(-3, 9, 39)}
+# the parameter variations, in the order param_sets draws them
+H_MAX = st.sampled_from([185.5, 185.5, 10.0, 1.0, 1e-2, 1e-6])
+GAMMA = st.sampled_from(["paper", "small", "large", "huge", "mixed"])
+SIGMA = st.sampled_from([0.0, 1e-5, 1.0])
+P_EXPONENT = st.sampled_from([1, 1, 2, 3])
+T_MAX = st.sampled_from([15.0, 15.0, 3.0, 100.0])
+ALPHA_MAX = st.sampled_from([np.pi / 2, np.pi / 2, 1.0, 0.3])
+# theta_max up to the largest double (or, in the float build, float) below 90 deg
+THETA_MAX = {single: st.sampled_from([np.radians(80), np.radians(80), np.radians(30), below_90]) for single, below_90 in (
+    (False, math.nextafter(HALF_PI, 0.0)), (True, float(np.nextafter(np.float32(HALF_PI), np.float32(0)))))}
+DT = st.sampled_from([1 / 150, 1 / 150, 1e-4, 0.1])
+PHI_FILTER_HZ = st.sampled_from([PAPER["phi_filter_hz"], 0.1])
+ADAPT = st.sampled_from(ADAPTS)
+COIN = st.booleans()
+# Theta0's share of the barrier h_max (float: not so close to its edge that rounding crosses it)
+FRAC = {single: st.sampled_from([0.0, 0.0, 0.5, 0.99, 0.99 if single else 0.999999]) for single in (False, True)}
+
+
 @st.composite
 def param_sets(draw, vary=True, single=False):
     if not vary:
-        return params(law=draw(st.sampled_from(["none", "mrac", "emod"])),
-                      alloc=draw(st.sampled_from(["independent", "equal", "bounded", "locked"])))
-    p = params(law=draw(st.sampled_from(["none", "mrac", "mrac", "emod"])),
-               alloc=draw(st.sampled_from(["independent", "equal", "bounded", "locked"])))
-    p["h_max"] = draw(st.sampled_from([185.5, 185.5, 10.0, 1.0, 1e-2, 1e-6]))
-    g = draw(st.sampled_from(["paper", "small", "large", "huge", "mixed"]))
-    p["gamma"] = {"paper": np.full(39, 2.0), "small": np.full(39, 1e-3), "large": np.full(39, 1e5),
-                  "huge": np.full(39, 1e9), "mixed": np.logspace(-3, 9, 39)}[g]
-    p["sigma"] = draw(st.sampled_from([0.0, 1e-5, 1.0]))
-    p["p"] = float(draw(st.sampled_from([1, 1, 2, 3])))
-    p["T_max"] = draw(st.sampled_from([15.0, 15.0, 3.0, 100.0]))
-    p["alpha_max"] = draw(st.sampled_from([np.pi / 2, np.pi / 2, 1.0, 0.3]))
-    below_90 = float(np.nextafter(np.float32(HALF_PI), np.float32(0))) if single else math.nextafter(HALF_PI, 0.0)
-    p["theta_max"] = draw(st.sampled_from([np.radians(80), np.radians(80), np.radians(30), below_90]))
-    p["dt"] = draw(st.sampled_from([1 / 150, 1 / 150, 1e-4, 0.1]))
+        return params(law=draw(LAW), alloc=draw(ALLOC))
+    p = params(law=draw(LAW_VARIED), alloc=draw(ALLOC))
+    p["h_max"] = draw(H_MAX)
+    p["gamma"] = GAMMAS[draw(GAMMA)]
+    p["sigma"] = draw(SIGMA)
+    p["p"] = float(draw(P_EXPONENT))
+    p["T_max"] = draw(T_MAX)
+    p["alpha_max"] = draw(ALPHA_MAX)
+    p["theta_max"] = draw(THETA_MAX[single])
+    p["dt"] = draw(DT)
     # filters init accepts (2 pi f dt <= 0.8; r_C = 0): init's rejection of the rest is
     # test_kv4_* (KV4 fixed)
-    p["phi_filter_hz"] = draw(st.sampled_from([PAPER["phi_filter_hz"], 0.1])) * min(1.0, (1 / 150) / p["dt"])
-    adapt = draw(st.sampled_from(ADAPTS))
+    p["phi_filter_hz"] = draw(PHI_FILTER_HZ) * min(1.0, (1 / 150) / p["dt"])
+    adapt = draw(ADAPT)
     mask = BLOCKS if adapt == "blocks" else np.ones((39, 6), bool)
     if adapt is not None:
         p["adapt"] = adapt
-    rng = np.random.default_rng(draw(st.integers(0, 2**32 - 1)))
-    if draw(st.booleans()):
+    rng = np.random.default_rng(draw(SEED))
+    if draw(COIN):
         p["theta_bar"] = rng.normal(size=(39, 6)) * 0.1 * mask
-    frac = draw(st.sampled_from([0.0, 0.0, 0.5, 0.99, 0.99 if single else 0.999999]))
+    frac = draw(FRAC[single])
     d = rng.normal(size=(39, 6)) * mask
     s = np.sum(d * d / p["gamma"][:, None])
     p["theta0"] = p["theta_bar"] + d * math.sqrt(frac * p["h_max"] / s)

@@ -90,13 +90,12 @@ def stubtest(site: Path, tmp_path: Path) -> subprocess.CompletedProcess:
 
 def test_stubtest_reports_a_planted_stub_mismatch(tmp_path):
     """A copy of the installed package whose kernels.pyi gains a function the extension lacks and
-    loses the real_bytes the extension has."""
+    loses the real_bytes the extension has: stubtest reports those two and nothing else (so the
+    copy without them is clean, as make lint's stubtest of the installed package finds it)."""
     (tmp_path / "none.ini").write_text("[mypy]\n")
     site = tmp_path / "site"
     shutil.copytree(installed_package(), site / "tiltmrac", ignore=shutil.ignore_patterns("runtime", "derive",
                                                                                           "__pycache__"))
-    clean = stubtest(site, tmp_path)
-    assert clean.returncode == 0, clean.stdout + clean.stderr
     stub = site / "tiltmrac" / "kernels.pyi"
     text = stub.read_text()
     line = next(ln for ln in text.splitlines(keepends=True) if ln.startswith("real_bytes: int"))
@@ -105,6 +104,7 @@ def test_stubtest_reports_a_planted_stub_mismatch(tmp_path):
     assert res.returncode == 1, res.stdout + res.stderr
     assert "tiltmrac.kernels.planted is not present at runtime" in res.stdout, res.stdout
     assert "tiltmrac.kernels.real_bytes is not present in stub" in res.stdout, res.stdout
+    assert re.search(r"^Found 2 errors \(checked 1 module\)$", res.stdout, re.M), res.stdout
 
 
 # ------------------------------------------------------------------------------------ annotations
