@@ -44,7 +44,8 @@ repeated, decreasing, tiny, huge and non-finite t.
 Budget (derandomized, no database): 3000 + 2500 + 2000 + 1000 + 1500 (float build) + 400 + 400
 + 400 + 400 + 400 + 400 (init's phi filter bound) = 12,400 generated examples in the passing
 property tests (most are sequences of several steps; about 35,000 checked steps), plus
-test_full_contract_without_known_exceptions (400). The file runs in about 55 s.
+test_full_contract_without_known_exceptions (400). Most of the file's time is hypothesis drawing
+the examples, which is why the strategies (below) are built once, at import.
 test_sequences_float_build runs the sequences through tiltmrac.kernels_f32 (casadi_real =
 float, the firmware's precision), where the inputs are rounded to float first.
 
@@ -473,7 +474,7 @@ WILD_REF = {
 
 
 # The strategies are built once, at import: a strategy built inside a composite is built,
-# validated and labelled again at every draw, which took most of these tests' time. Each draw
+# validated and labelled again at every draw, which took a third or more of these tests' time. Each draw
 # below is the same choice from the same strategy as it was when they were built in place, so
 # the derandomized examples are the same ones.
 KINDS = {huge: st.sampled_from(["nonfinite", "moderate", "moderate", "float", "wild"] + ["huge", "huge"] * huge)
@@ -610,7 +611,7 @@ def param_sets(draw, vary=True, single=False):
         return params(law=draw(LAW), alloc=draw(ALLOC))
     p = params(law=draw(LAW_VARIED), alloc=draw(ALLOC))
     p["h_max"] = draw(H_MAX)
-    p["gamma"] = GAMMAS[draw(GAMMA)]
+    p["gamma"] = GAMMAS[draw(GAMMA)].copy()  # its own array, as each example had
     p["sigma"] = draw(SIGMA)
     p["p"] = float(draw(P_EXPONENT))
     p["T_max"] = draw(T_MAX)
