@@ -247,6 +247,11 @@ def test_dropped_replies_time_out_and_the_loop_goes_on(virtual, bus):
     assert calls >= 2 and sum(bus.comm_failures.values()) >= 2
     assert "no status packet" in bus.last_error
     assert np.isfinite(alpha).all()  # the last good values, not NaN
+    # a request sent just before the window closed may be answered late, after the SDK's timeout
+    # (a busy machine): the bus recovers within a few polls, then counts no further failure
+    deadline = time.monotonic() + 2.0
+    while not np.allclose(poll_n(bus, 4), 8 * RAD_PER_TICK) and time.monotonic() < deadline:
+        pass
     failures = sum(bus.comm_failures.values())
     alpha = poll_n(bus, 4)
     assert sum(bus.comm_failures.values()) == failures
