@@ -295,26 +295,22 @@ static int mode_seq(int n) {
  * tr_controller_step (validation, filter, saturation, copies) is what remains of the total.
  * ------------------------------------------------------------------------------------------- */
 typedef struct {
-  double q_ref[6], qd_ref[6], qdd_ref[6], e[12], phi[39], w[6], v[6], u[5], prop[24], T[4], alpha[4];
+  double q_ref[6], qd_ref[6], qdd_ref[6], e[12], phi[39], w[6], a_hat[6], v[6], u[5], prop[24], T[4], alpha[4];
   double v_tran_prev[3];
 } bench_inputs;
 
 static bench_inputs* g_in;
 static double g_theta_alt[TR_NTHETA];
 
-/* beta (18) as tr_controller_step calls it: tr_beta_given of a_hat = Theta_bar^T Phi - w (D-36) */
+/* beta (18) as tr_controller_step calls it: tr_beta_given of a_hat = Theta_bar^T Phi - w (D-36; a_hat
+ * formed in build_inputs, as the step forms it in the pass of w, outside the kernel timed here) */
 #define BENCH_BETA_NAME "tr_beta_given"
 static void bench_beta(const bench_inputs* x, const tr_meas* m, double* out, double* wk) {
   const tr_params* p = &g_init.par;
-  double a_hat[6];
-  int iw[1], i, j;
-  const double* arg[TR_BETA_GIVEN_SZ_ARG] = {m->q, m->qdot, x->q_ref, x->qd_ref, x->qdd_ref, a_hat, p->r_C,
-                                             g_init.par.I, &p->m, &p->g, x->prop, p->J, g_init.par.KP, g_init.par.KD, &p->kappa};
+  int iw[1];
+  const double* arg[TR_BETA_GIVEN_SZ_ARG] = {m->q, m->qdot, x->q_ref, x->qd_ref, x->qdd_ref, x->a_hat, p->r_C,
+                                             p->I, &p->m, &p->g, x->prop, p->J, p->KP, p->KD, &p->kappa};
   double* res[TR_BETA_GIVEN_SZ_RES] = {out};
-  for (j = 0; j < 6; ++j) {
-    a_hat[j] = -x->w[j];
-    for (i = 0; i < TR_NPHI; ++i) a_hat[j] += g_init.par.theta_bar[i + TR_NPHI * j] * x->phi[i];
-  }
   tr_beta_given(arg, res, iw, wk, 0);
 }
 
@@ -375,6 +371,11 @@ static void build_inputs(int n, const tr_controller* c_end) {
       tr_regressor(arg, res, iw, wk, 0);
     }
     bench_w(c_end, x->phi, x->w);
+    for (i = 0; i < 6; ++i) {
+      int j;
+      x->a_hat[i] = -x->w[i];
+      for (j = 0; j < TR_NPHI; ++j) x->a_hat[i] += p->theta_bar[j + TR_NPHI * i] * x->phi[j];
+    }
     bench_beta(x, m, x->v, wk);
     {
       const double* arg[2] = {x->v, x->q_ref};
