@@ -100,6 +100,8 @@ def memory(elf: Path = ELF) -> dict[str, int]:
 
 #: An object the link-time optimizer wrote (gcc's ltrans stage: /tmp/ccXXXXXX.ltrans0.ltrans.o in the map).
 LTRANS = re.compile(r"\.ltrans\d+\.ltrans\.o$")
+#: What map_contributions appends to the source object an ltrans input section is given to.
+LTO_MARK = " (LTO)"
 
 
 def map_entries(map_path: Path = MAP) -> list[tuple[str, str, str, int]]:
@@ -156,7 +158,7 @@ def map_contributions(map_path: Path = MAP) -> dict[str, dict[str, int]]:
         if LTRANS.search(where) and out_sec != ".replay":
             if sources is None:
                 sources = ltrans_sources()
-            where = f"{Path(sources[section_symbol(name)]).stem}.o (LTO)"
+            where = f"{Path(sources[section_symbol(name)]).stem}.o{LTO_MARK}"
         contrib[where][out_sec] += size
     return {k: dict(v) for k, v in contrib.items()}
 
@@ -202,9 +204,7 @@ def component(where: str) -> str:
     """Which part of the image an input file belongs to."""
     if where == "*fill*":
         return "alignment padding"
-    if where.endswith(" (LTO)"):
-        where = where[:-len(" (LTO)")]
-    name = Path(where.split("(")[0]).name
+    name = Path(where.removesuffix(LTO_MARK).split("(")[0]).name
     if name in ("libm.a",):
         return "newlib libm (float)"
     if name.startswith("libc"):
@@ -231,7 +231,7 @@ def flash_breakdown(contrib) -> tuple[dict[str, int], dict[str, int]]:
             c = component(where)
             comp[c] += rest
             if c.startswith("controller"):
-                objs[Path(where.removesuffix(" (LTO)")).name] += rest
+                objs[Path(where.removesuffix(LTO_MARK)).name] += rest
     return dict(comp), dict(objs)
 
 
